@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..mesh import mesh_cycle
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
@@ -51,8 +52,13 @@ def build(quick: bool = False) -> FigureOutput:
     # the three rigid-body treatments, to steady state
     kw = dict(cycles=1500, solver=DoPri5(), steady_state=SteadyState(rtol=1e-7),
               record=Record(samples_per_cycle=0))  # fmt: skip
-    rb = {r: simulate(pair, model="nltv", rigid_body=r, **kw).peak_to_peak(2)
-          for r in ("project", "filter", "ground")}  # fmt: skip
+    runs = {r: simulate(pair, model="nltv", rigid_body=r, **kw)
+            for r in ("project", "filter", "ground")}  # fmt: skip
+    rb = {r: tr.peak_to_peak(2) for r, tr in runs.items()}
+    # where NLTV friction reverses in steady state, against the kinematic pitch point t_b
+    cyc = mesh_cycle(pair)
+    shift = (runs["project"].events[-1, 0] - cyc.t_b) % cyc.t_c
+    shift = shift - cyc.t_c if shift > cyc.t_c / 2 else shift
     ss_ltv = simulate(pair, model="ltv", **kw).peak_to_peak(2)
     data = xr.Dataset(
         {
@@ -62,6 +68,7 @@ def build(quick: bool = False) -> FigureOutput:
             "p2p_ltv": ((), p2p_l, {"units": "m"}),
             "p2p_nltv": ((), p2p_n, {"units": "m"}),
             "p2p_steady_ltv": ((), ss_ltv, {"units": "m"}),
+            "reversal_shift": ((), shift, {"units": "s", "long_name": "NLTV reversal - t_b"}),
             **{f"p2p_steady_nltv_{k}": ((), v, {"units": "m"}) for k, v in rb.items()},
         },
         coords={"order": orders, "tooth_pair": [1, 2]},
@@ -76,8 +83,10 @@ def build(quick: bool = False) -> FigureOutput:
         f"amplitudes above 5 % of the largest differ by at most {dev.max() * 100:.1f} % "
         f"(median {np.median(dev) * 100:.1f} %). As in the paper the two responses are nearly the "
         "same, but not identical: with geardyn's baseline the 9th harmonic is close to the "
-        "natural frequency, the vibration velocity shifts the instant at which friction reverses "
-        "near the pitch point, and that acts as a small damping (NLTV below LTV by "
+        "natural frequency, and the vibratory sliding velocity moves the instant at which friction "
+        f"reverses from the kinematic pitch point by {shift * 1e6:.1f} us "
+        f"({shift / cyc.t_c * 100:.1f} % of the mesh period), which acts as a small damping (NLTV "
+        "below LTV by "
         f"{(p2p_l / p2p_n - 1) * 100:.1f} %; at 3000 rpm, between super-harmonic resonances, "
         "the two agree within 0.2 %). Rigid-body treatments at steady state: project "
         f"{rb['project'] * 1e6:.4g} um, filter {rb['filter'] * 1e6:.4g} um "

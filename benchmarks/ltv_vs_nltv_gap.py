@@ -1,0 +1,112 @@
+"""Where the LTV model is adequate: the LTV-NLTV peak-to-peak gap around the Figure 11/12 point.
+
+With Coulomb friction the LTV and NLTV models differ only in *when* friction reverses on the
+tooth pair passing the pitch point: LTV at the kinematic pitch point t_b, NLTV where eq. 22
+(mean speeds plus vibratory velocities) is zero. For speeds around the paper's Figure 11/12
+case (Gamma = 1.532, zeta = 0.05, mu0 = 0.1, eps = 0) this script prints, per speed,
+
+* f_n / f_mesh (with geardyn's baseline the 1490 rpm point has 9.25);
+* the steady-state p2p of both models and their gap p2p_LTV / p2p_NLTV - 1;
+* the shift of the NLTV friction reversal from t_b, and the same shift predicted to first
+  order from the LTV response alone (the zero of eq. 22 along it);
+* the same gap for Arctan friction at a few v0 (at 1490 rpm).
+
+It is a study, not a speed benchmark; the wall time is printed for reference.
+Run: ``.venv/bin/python benchmarks/ltv_vs_nltv_gap.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import geardyn as gd
+from geardyn.friction import Arctan
+from geardyn.solvers import Record, SteadyState
+
+KW = dict(
+    cycles=1500,
+    steady_state=SteadyState(rtol=1e-7),
+    record=Record(samples_per_cycle=4096, cycles=1),
+)
+
+
+def fig11(rpm: float = 1490.0) -> gd.GearPair:
+    return gd.GearPair.vaishya_singh_2001().replace(
+        contact_ratio=1.532, damping_ratio=0.05, speed_rpm=rpm, static_te=gd.StaticTE()
+    )
+
+
+def predicted_shift(tr: gd.Trajectory, cyc: gd.MeshCycle) -> float:
+    """Zero of eq. 22 along the LTV response nearest the pitch point, minus t_b (s)."""
+    ph = tr.phase % 1.0
+    vs = tr.vibratory_sliding_velocity()
+    near = np.abs(ph - cyc.phase_b) < 0.05
+    col = int(np.argmax(np.isfinite(vs[near]).all(axis=0)))
+    v, p = vs[near, col], ph[near]
+    k = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))
+    if len(k) == 0:
+        return float("nan")
+    k = k[np.argmin(np.abs(p[k] - cyc.phase_b))]
+    zero = p[k] - v[k] * (p[k + 1] - p[k]) / (v[k + 1] - v[k])
+    return float((zero - cyc.phase_b) * cyc.t_c)
+
+
+def nltv_shift(tr: gd.Trajectory, cyc: gd.MeshCycle) -> float:
+    """NLTV friction reversal in the last recorded cycle, minus t_b (s)."""
+    ev = tr.events[tr.events[:, 0] >= tr.time[0]]
+    if len(ev) != 1:
+        return float("nan")
+    t = ev[0, 0]
+    return float(t - (np.floor(t / cyc.t_c) * cyc.t_c + cyc.t_b))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="five speeds only")
+    args = ap.parse_args()
+    speeds = [1300, 1400, 1490, 1525, 3000] if args.quick else list(range(1300, 1725, 25))
+    speeds = sorted({*map(float, speeds), 1490.0, 3000.0})
+    t0 = time.perf_counter()
+    fn = fig11().natural_frequency_hz
+    print(f"Figure 11/12 family: Gamma 1.532, zeta 0.05, Coulomb mu0 0.1; f_n = {fn:.1f} Hz")
+    print(
+        f"{'rpm':>7} {'fn/fmesh':>8} {'LTV um':>9} {'NLTV um':>9} {'gap %':>7} "
+        f"{'shift us':>9} {'pred us':>8}"
+    )
+    rows = []
+    for rpm in speeds:
+        pair = fig11(rpm)
+        cyc = gd.mesh_cycle(pair)
+        a = gd.simulate(pair, model="ltv", **KW)
+        b = gd.simulate(pair, model="nltv", **KW)
+        if not (a.ok and b.ok):
+            print(f"{rpm:7.0f}  status LTV {a.status}, NLTV {b.status}")
+            continue
+        gap = a.peak_to_peak() / b.peak_to_peak() - 1
+        s, sp = nltv_shift(b, cyc), predicted_shift(a, cyc)
+        rows.append((abs(s), gap))
+        print(
+            f"{rpm:7.0f} {fn / pair.mesh_frequency_hz:8.3f} {a.peak_to_peak() * 1e6:9.4f} "
+            f"{b.peak_to_peak() * 1e6:9.4f} {gap * 100:7.2f} {s * 1e6:9.1f} {sp * 1e6:8.1f}"
+        )
+    r = np.array(rows)
+    big = r[:, 0] > 5e-6
+    print(
+        f"gap per us of |shift| where |shift| > 5 us: median "
+        f"{np.median(r[big, 1] / (r[big, 0] * 1e6)) * 100:.3f} %/us; "
+        f"|gap| < 1 % at {np.sum(np.abs(r[:, 1]) < 0.01)} of {len(r)} speeds"
+    )
+    print("\nArctan friction at 1490 rpm (both models use the same law):")
+    for v0 in (0.001, 0.01, 0.1, 1.0):
+        law = Arctan(0.1, v0)
+        a = gd.simulate(fig11().replace(friction=law), model="ltv", **KW).peak_to_peak()
+        b = gd.simulate(fig11().replace(friction=law), model="nltv", **KW).peak_to_peak()
+        print(f"  v0 = {v0:6.3f} m/s: gap {100 * (a / b - 1):6.2f} %")
+    print(f"\nwall time {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
