@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from . import _transfer as tr
@@ -436,6 +435,8 @@ class Integrate:
         rtol: float = 1e-12,
         atol: float = 1e-13,
     ) -> None:
+        from scipy import integrate  # deferred: only this reference path needs it
+
         self.cyc = cyc
         self.homogeneous = homogeneous
         self.nfev = 0
@@ -443,7 +444,7 @@ class Integrate:
         for k in range(cyc.n_segments):
             lo, hi = cyc.edges[k], cyc.edges[k + 1]
             y0 = np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0])
-            sol = solve_ivp(
+            sol = integrate.solve_ivp(
                 self._rhs_factory(k),
                 (lo, hi),
                 y0,

@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from . import _hill
 from ._validate import check_choice, check_frequencies, check_pair, reject_unknown
@@ -86,13 +85,15 @@ class SubharmonicDeterminant:
     def crossings(self) -> NDArray[np.float64]:
         """Frequencies (Hz) where the determinant changes sign between grid points,
         refined by Brent's method to 1e-9 relative: the instability boundaries."""
+        from scipy import optimize  # deferred: scipy.optimize costs ~0.3 s to import
+
         d = self.determinant
         f = self.frequencies
         idx = np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[0]
         out = []
         for i in idx:
             out.append(
-                brentq(
+                optimize.brentq(
                     lambda x: float(self._evaluate(np.array([x]))[0][0]),
                     f[i],
                     f[i + 1],

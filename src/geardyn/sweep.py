@@ -19,10 +19,9 @@ import math
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 from numpy.typing import ArrayLike
 
 from . import analyses as _analyses
@@ -30,6 +29,9 @@ from .errors import ParameterError, check_int
 from .grid import Grid
 from .pair import GearPair
 from .status import Status
+
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray as xr
 
 __all__ = ["sweep", "open_sweep"]
 
@@ -125,6 +127,8 @@ def open_sweep(store: str | Path) -> xr.Dataset:
     path = Path(store)
     if not path.exists():
         raise ParameterError("open_sweep(store)", str(store), "an existing sweep store")
+    import xarray as xr  # deferred: importing xarray costs ~0.4 s
+
     ds = xr.open_zarr(path, consolidated=False, mask_and_scale=False).load()
     done = np.asarray(zarr.open_group(str(path), mode="r")[_DONE_GROUP][_DONE_ARRAY][...])
     dims = json.loads(ds.attrs["sweep_axes"])
@@ -200,6 +204,7 @@ class _Layout:
     def template(self, lazy: bool) -> xr.Dataset:
         """The dataset with every value "not computed" (lazy: dask arrays, for stores)."""
         import dask.array as da
+        import xarray as xr
 
         grid = self.grid
         coords: dict[str, Any] = {

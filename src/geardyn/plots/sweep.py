@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from ..errors import ParameterError
 from ._figure import new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
+    import xarray as xr
     from matplotlib.figure import Figure
 
 __all__ = ["sweep_plot"]
