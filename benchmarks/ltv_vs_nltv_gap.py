@@ -8,7 +8,7 @@ case (Gamma = 1.532, zeta = 0.05, mu0 = 0.1, eps = 0) this script prints, per sp
 * f_n / f_mesh (with geardyn's baseline the 1490 rpm point has 9.25);
 * the steady-state p2p of both models and their gap p2p_LTV / p2p_NLTV - 1;
 * the shift of the NLTV friction reversal from t_b, and the same shift predicted to first
-  order from the LTV response alone (the zero of eq. 22 along it);
+  order from the LTV response alone (``Trajectory.reversal_shift`` of each run);
 * the same gap for Arctan friction at a few v0 (at 1490 rpm).
 
 It is a study, not a speed benchmark; the wall time is printed for reference.
@@ -39,30 +39,6 @@ def fig11(rpm: float = 1490.0) -> gd.GearPair:
     )
 
 
-def predicted_shift(tr: gd.Trajectory, cyc: gd.MeshCycle) -> float:
-    """Zero of eq. 22 along the LTV response nearest the pitch point, minus t_b (s)."""
-    ph = tr.phase % 1.0
-    vs = tr.vibratory_sliding_velocity()
-    near = np.abs(ph - cyc.phase_b) < 0.05
-    col = int(np.argmax(np.isfinite(vs[near]).all(axis=0)))
-    v, p = vs[near, col], ph[near]
-    k = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))
-    if len(k) == 0:
-        return float("nan")
-    k = k[np.argmin(np.abs(p[k] - cyc.phase_b))]
-    zero = p[k] - v[k] * (p[k + 1] - p[k]) / (v[k + 1] - v[k])
-    return float((zero - cyc.phase_b) * cyc.t_c)
-
-
-def nltv_shift(tr: gd.Trajectory, cyc: gd.MeshCycle) -> float:
-    """NLTV friction reversal in the last recorded cycle, minus t_b (s)."""
-    ev = tr.events[tr.events[:, 0] >= tr.time[0]]
-    if len(ev) != 1:
-        return float("nan")
-    t = ev[0, 0]
-    return float(t - (np.floor(t / cyc.t_c) * cyc.t_c + cyc.t_b))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="five speeds only")
@@ -79,14 +55,13 @@ def main() -> None:
     rows = []
     for rpm in speeds:
         pair = fig11(rpm)
-        cyc = gd.mesh_cycle(pair)
         a = gd.simulate(pair, model="ltv", **KW)
         b = gd.simulate(pair, model="nltv", **KW)
         if not (a.ok and b.ok):
             print(f"{rpm:7.0f}  status LTV {a.status}, NLTV {b.status}")
             continue
         gap = a.peak_to_peak() / b.peak_to_peak() - 1
-        s, sp = nltv_shift(b, cyc), predicted_shift(a, cyc)
+        s, sp = b.reversal_shift(), a.reversal_shift()
         rows.append((abs(s), gap))
         print(
             f"{rpm:7.0f} {fn / pair.mesh_frequency_hz:8.3f} {a.peak_to_peak() * 1e6:9.4f} "

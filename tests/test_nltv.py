@@ -169,48 +169,46 @@ def test_ltv_and_nltv_agree_away_from_resonance():
     assert 0.01 < a / b - 1 < 0.025
 
 
-def _reversal_shift_predicted_by_ltv(tr, cyc):
-    """Time (s) from the kinematic pitch point t_b to the zero of eq. 22 evaluated along an
-    LTV response (mean speeds plus the vibratory velocities of that response): the
-    first-order prediction of where NLTV friction reverses."""
-    ph = tr.phase % 1.0
-    vs = tr.vibratory_sliding_velocity()
-    near = np.abs(ph - cyc.phase_b) < 0.05
-    col = int(np.argmax(np.isfinite(vs[near]).all(axis=0)))
-    v, p = vs[near, col], ph[near]
-    k = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))
-    assert len(k) == 1, k  # one reversal near the pitch point
-    k = k[0]
-    zero = p[k] - v[k] * (p[k + 1] - p[k]) / (v[k + 1] - v[k])
-    return (zero - cyc.phase_b) * cyc.t_c
-
-
 def test_ltv_nltv_gap_comes_from_the_shifted_friction_reversal():
     """Why the Figure 11/12 point misses 1 %: with Coulomb friction the NLTV and LTV forcing
     differ only in *when* friction reverses. LTV reverses at the kinematic pitch point t_b;
     NLTV where eq. 22 with the vibratory velocities is zero. The vibratory sliding velocity
     at t_b (about 0.05 m/s at 1490 rpm) moves that instant by ~15 us (1 % of the mesh
-    period), as predicted to first order from the LTV response alone, and the p2p gap grows
-    with the shift. Measured (also printed by benchmarks/ltv_vs_nltv_gap.py):
-    1400 rpm -0.6 us / -0.01 %, 1490 rpm 14.9 us / 1.9 %, 1525 rpm 21.2 us / 2.8 %."""
-    rec = Record(samples_per_cycle=4096, cycles=1)
-    kw = dict(STEADY, record=rec)
+    period). Checked here:
+
+    * the NLTV reversal (a located event) is predicted to first order by the zero of
+      eq. 22 along the LTV response (Trajectory.reversal_shift of the LTV run);
+    * the sampled zero crossing of a nearly-Coulomb smooth law (Arctan, v0 = 1e-4 m/s)
+      lands on the located Coulomb event (two independent computations of one instant);
+    * the p2p gap grows with the shift. Measured (also printed by
+      benchmarks/ltv_vs_nltv_gap.py): 1400 rpm -0.6 us / -0.01 %, 1490 rpm 14.9 us / 1.9 %,
+      1525 rpm 21.2 us / 2.8 %."""
+    kw = dict(STEADY, record=Record(samples_per_cycle=4096, cycles=1))
     out = {}
     for rpm in (1400.0, 1490.0, 1525.0):
         pair = _fig11().replace(speed_rpm=rpm)
-        cyc = gd.mesh_cycle(pair)
         a = gd.simulate(pair, model="ltv", **kw)
         b = gd.simulate(pair, model="nltv", **kw)
-        assert a.status == b.status == "ok"
-        last = b.events[b.events[:, 0] >= b.time[0]]
-        assert len(last) == 1  # one reversal per cycle, no sliding mode
-        shift = last[0, 0] - (np.floor(last[0, 0] / cyc.t_c) * cyc.t_c + cyc.t_b)
-        pred = _reversal_shift_predicted_by_ltv(a, cyc)
+        c = gd.simulate(pair.replace(friction=Arctan(0.1, 1e-4)), model="nltv", **kw)
+        assert a.status == b.status == c.status == "ok"
+        shift, pred = b.reversal_shift(), a.reversal_shift()
         assert abs(shift - pred) <= 0.25 * abs(pred) + 1e-6, (rpm, shift, pred)
+        assert abs(c.reversal_shift() - shift) < 0.1e-6, (rpm, c.reversal_shift(), shift)
         out[rpm] = (shift, a.peak_to_peak() / b.peak_to_peak() - 1)
     assert abs(out[1400.0][0]) < 2e-6 and abs(out[1400.0][1]) < 2e-3
     assert 10e-6 < out[1490.0][0] < out[1525.0][0]
     assert 0.01 < out[1490.0][1] < out[1525.0][1]
+
+
+def test_reversal_shift_needs_a_single_recorded_reversal():
+    """With sticking (200 rpm) there is no single reversal, and without samples there is
+    nothing to locate: both are reported with a ParameterError naming the method."""
+    pair = BASE.replace(speed_rpm=200.0, damping_ratio=0.05)
+    with pytest.raises(gd.ParameterError, match="reversal_shift"):
+        gd.simulate(pair, model="nltv", cycles=10).reversal_shift()
+    run = gd.simulate(pair, model="ltv", cycles=3, record=Record(samples_per_cycle=0))
+    with pytest.raises(gd.ParameterError, match="samples_per_cycle"):
+        run.reversal_shift()
 
 
 def test_rigid_body_treatments_differ_at_low_speed():

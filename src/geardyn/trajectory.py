@@ -185,6 +185,67 @@ class Trajectory:
         c = self._cycle.contact(self.phase * self._cycle.t_c, *self._vibratory)
         return np.where(c.in_contact, c.sliding_velocity, np.nan)
 
+    def reversal_shift(self) -> float:
+        """Delay of the friction reversal at the pitch point behind the kinematic t_b, s.
+
+        The tooth pair passing the pitch point reverses its sliding where eq. 22 is zero.
+        With the mean speeds alone that is t_b; vibratory velocities move it. Returned for
+        the last pitch-point passage of the run (positive: after t_b):
+
+        * NLTV run with a Coulomb-type law: from the located friction event;
+        * otherwise: the sign change of :meth:`vibratory_sliding_velocity` next to t_b,
+          interpolated linearly between recorded samples (the default 64 samples per
+          cycle are within 0.5 us at 1490 rpm; record more for finer). For an LTV run this is the
+          first-order prediction of where an NLTV run reverses (LTV friction itself
+          reverses at t_b), and a cheap check of the LTV model: with Coulomb friction the
+          two models differ only in this instant, by about 0.1 % in p2p per microsecond
+          of shift at the paper's Figure 11/12 point (docs/nltv.md).
+
+        Raises
+        ------
+        ParameterError
+            If the last passage was not recorded (``Record(samples_per_cycle=0)`` or an
+            early stop), or there is no single reversal within 5 % of a mesh period of t_b
+            (friction held at V_s = 0, or several crossings: a stick-slip regime, where
+            a shift is not meaningful).
+        """
+        cyc = self._cycle
+        tc, win = cyc.t_c, 0.05
+        field_ = "Trajectory.reversal_shift()"
+        ev = self.events
+        if isinstance(self.model, NLTV) and len(ev):
+            centre = (np.round(ev[-1, 0] / tc - cyc.phase_b) + cyc.phase_b) * tc
+            near = ev[(np.abs(ev[:, 0] - centre) < win * tc) & (ev[:, 1] == cyc.pitch_pair)]
+            if len(near) == 1 and near[0, 0] > ev[-1, 0] - tc:
+                return float(near[0, 0] - centre)
+            raise ParameterError(
+                field_, f"{len(near)} events at the last pitch-point passage", "exactly one",
+                "a friction mode held at V_s = 0 (stick) has no single reversal",
+            )  # fmt: skip
+        if self.time.size < 2:
+            raise ParameterError(
+                field_, "no recorded samples", "a run with Record(samples_per_cycle > 0)"
+            )
+        off = (self.phase - cyc.phase_b + 0.5) % 1.0 - 0.5  # cycles from the nearest t_b
+        idx = np.flatnonzero(np.abs(off) < win)
+        if idx.size < 2:
+            raise ParameterError(field_, "no samples near the pitch point", "a record covering t_b")
+        # the last contiguous run of samples around a pitch-point passage
+        gap = np.flatnonzero(np.diff(idx) > 1)
+        idx = idx[gap[-1] + 1 :] if gap.size else idx
+        v = self.vibratory_sliding_velocity()[idx, cyc.pitch_pair]
+        t = self.time[idx]
+        k = np.flatnonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)
+        if k.size != 1 or not np.all(np.isfinite(v)):
+            raise ParameterError(
+                field_, f"{k.size} sign changes of V_s near t_b", "exactly one",
+                "a stick-slip or strongly ringing response has no single reversal",
+            )  # fmt: skip
+        j = k[0]
+        zero = t[j] - v[j] * (t[j + 1] - t[j]) / (v[j + 1] - v[j])
+        centre = (np.round(zero / tc - cyc.phase_b) + cyc.phase_b) * tc  # its passage
+        return float(zero - centre)
+
     # ---------------------------------------------------------------- forces
     @property
     def friction_torques(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

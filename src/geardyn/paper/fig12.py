@@ -57,8 +57,7 @@ def build(quick: bool = False) -> FigureOutput:
     rb = {r: tr.peak_to_peak(2) for r, tr in runs.items()}
     # where NLTV friction reverses in steady state, against the kinematic pitch point t_b
     cyc = mesh_cycle(pair)
-    shift = (runs["project"].events[-1, 0] - cyc.t_b) % cyc.t_c
-    shift = shift - cyc.t_c if shift > cyc.t_c / 2 else shift
+    shift = runs["project"].reversal_shift()
     ss_ltv = simulate(pair, model="ltv", **kw).peak_to_peak(2)
     data = xr.Dataset(
         {
