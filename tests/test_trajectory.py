@@ -117,6 +117,8 @@ def test_plot_functions_return_figures():
     from matplotlib.figure import Figure
 
     assert isinstance(time_plot([a, b], cycles=2), Figure)
+    fig = time_plot(b, quantity="friction_torque_gear")
+    np.testing.assert_array_equal(fig.axes[0].lines[0].get_ydata(), b.friction_torques[1])
     assert isinstance(spectrum_plot([b, a], styles=["stems", "circles"], x="hz"), Figure)
     assert isinstance(sliding_velocity_plot(b, which="kinematic"), Figure)
     with pytest.raises(gd.ParameterError):

@@ -28,6 +28,8 @@ _UNIT = {
     "mesh_force": (1e-3, "dynamic mesh force (kN)"),
     "friction_term": (1.0, "friction term $f$ (N)"),
     "rigid_velocity": (1.0, "rigid-body velocity (m/s)"),
+    "friction_torque_pinion": (1.0, "friction torque on the pinion (N m)"),
+    "friction_torque_gear": (1.0, "friction torque on the gear (N m)"),
 }
 _TIME = {"s": 1.0, "ms": 1e3}
 _PAIR_STYLE = (
@@ -65,6 +67,12 @@ def _window(tr: Trajectory, cycles: int | None) -> slice:
     return slice(max(0, n - cycles * s), n)
 
 
+def _quantity(tr: Trajectory, name: str):
+    if name.startswith("friction_torque_"):
+        return tr.friction_torques[0 if name.endswith("pinion") else 1]
+    return getattr(tr, name)
+
+
 def time_plot(
     trajectories: Trajectory | Sequence[Trajectory],
     *,
@@ -80,7 +88,9 @@ def time_plot(
     Parameters
     ----------
     trajectories : Trajectory or sequence of Trajectory
-    quantity : {"delta", "ddelta", "mesh_force", "friction_term", "rigid_velocity"}
+    quantity : str
+        "delta" (um), "ddelta" (m/s), "mesh_force" (kN), "friction_term" (N),
+        "rigid_velocity" (m/s), "friction_torque_pinion" or "friction_torque_gear" (N m).
     cycles : int, optional
         Show only the last ``cycles`` recorded mesh cycles (default: everything recorded).
     labels : sequence of str, optional
@@ -98,7 +108,7 @@ def time_plot(
     fig, (ax, *_) = _axes(axes)
     for i, tr in enumerate(trs):
         w = _window(tr, cycles)
-        y = np.asarray(getattr(tr, quantity))[w] * scale
+        y = np.asarray(_quantity(tr, quantity))[w] * scale
         lab = labels[i] if labels is not None else tr.model.label
         ls = ("-", "--", ":", "-.")[i % 4]
         ax.plot(tr.time[w] * _TIME[time_unit], y, ls, lw=0.9, label=lab, color=f"C{i}")
