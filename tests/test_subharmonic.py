@@ -184,3 +184,22 @@ def test_floquet_zones_match_pointwise_floquet(baseline):
                 ).kind
                 == kind
             )
+
+
+def test_floquet_zones_finds_zones_narrower_than_the_grid(baseline):
+    """At zeta = 0.002 the high-order period-doubling zones near 1-1.6 kHz are 14-36 Hz
+    wide. A 100 Hz grid steps over them; the dip of p(-1) = 1 + tr M + det M that each one
+    leaves on the grid is minimised between grid points, so the coarse grid finds the same
+    zones, to 1e-6 Hz, as a 0.1 Hz grid (on which every zone spans over 100 grid points and
+    shows as sign changes), and floquet() at each zone's centre agrees on its kind."""
+    pair = baseline.replace(damping_ratio=0.002)
+    fine = geardyn.floquet_zones(pair, mesh_freq_hz=np.linspace(1e3, 14e3, 130001))
+    coarse = geardyn.floquet_zones(pair, mesh_freq_hz=np.linspace(1e3, 14e3, 131))
+    narrow = [z for z in fine if z.hi - z.lo < 100.0]
+    assert len(narrow) >= 3  # the case really has zones narrower than the coarse grid
+    assert [z.kind for z in coarse] == [z.kind for z in fine]
+    for a, b in zip(coarse, fine, strict=True):
+        assert abs(a.lo - b.lo) < 1e-6 and abs(a.hi - b.hi) < 1e-6
+        f = 0.5 * (a.lo + a.hi)
+        point = pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f))
+        assert geardyn.floquet(point).kind == a.kind

@@ -926,8 +926,12 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
     The monodromy is evaluated on the grid ``mesh_freq_hz``; a zone is where a real
     multiplier lies below -1 (``p(-1) = 1 + tr M + det M < 0``: period doubling) or above
     +1 (``p(1) < 0``: saddle-node). Each sign change of ``p(-1)`` or ``p(1)`` between grid
-    points is refined by Brent's method (to ~1e-10 relative). Zones narrower than the
-    grid spacing can be missed: use a grid fine enough for the zones of interest.
+    points is refined by Brent's method (to ~1e-10 relative). A zone narrower than the
+    grid spacing shows as a dip of ``p`` that stays positive on the grid: at every
+    positive local minimum of the samples ``p`` is minimised between the neighbouring
+    grid points, and if it turns negative there the zone's edges are refined the same
+    way. So the grid must resolve the oscillation of ``tr M`` with frequency (the
+    spacing between zones), not the width of the zones.
 
     Parameters
     ----------
@@ -940,7 +944,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
     -------
     list of Zone, sorted by ``lo``.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq, minimize_scalar
 
     from ._validate import check_frequencies
 
@@ -966,7 +970,17 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
         bounds = ([f[0]] if neg[0] else []) + edges
         if len(bounds) % 2:
             bounds.append(f[-1])
-        zones += [
-            Zone(float(a), float(b), kind) for a, b in zip(bounds[::2], bounds[1::2], strict=True)
-        ]
+        pairs = list(zip(bounds[::2], bounds[1::2], strict=True))
+        # zones hidden between grid points: positive local minima of the samples
+        # (the ends of the grid count as minima if p decreases towards them)
+        ext = np.concatenate(([np.inf], val, [np.inf]))
+        dip = np.nonzero((val > 0) & (val <= ext[:-2]) & (val <= ext[2:]))[0]
+        for i in dip:
+            lo, hi = f[max(i - 1, 0)], f[min(i + 1, f.size - 1)]
+            m = minimize_scalar(g, bounds=(lo, hi), method="bounded",
+                                options={"xatol": 1e-10 * hi})  # fmt: skip
+            if m.fun < 0:
+                pairs.append((brentq(g, lo, m.x, xtol=1e-12, rtol=1e-11),
+                              brentq(g, m.x, hi, xtol=1e-12, rtol=1e-11)))  # fmt: skip
+        zones += [Zone(float(a), float(b), kind) for a, b in pairs]
     return sorted(zones, key=lambda z: z.lo)
