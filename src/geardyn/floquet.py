@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from . import _periodic as per
 from . import _solvers
 from . import _transfer as tr
+from ._io import DatasetIO
 from ._ltv_model import LTVCycle, build_cycle
 from ._validate import check_choice, check_pair, reject_unknown
 from .errors import ParameterError, check_int, check_real
@@ -87,7 +88,7 @@ _KIND_TEXT = {
 
 
 @dataclass(frozen=True)
-class FloquetResult:
+class FloquetResult(DatasetIO):
     """Floquet analysis of the LTV equation over one mesh cycle.
 
     Attributes
@@ -117,6 +118,8 @@ class FloquetResult:
     message : str
     """
 
+    _DIMS: ClassVar = {"multipliers": ("multiplier",), "monodromy": ("state", "state_col")}
+
     multipliers: NDArray[np.complex128]
     spectral_radius: float
     stable: bool
@@ -143,7 +146,7 @@ class FloquetResult:
 
 
 @dataclass(frozen=True)
-class PeriodicResponse:
+class PeriodicResponse(DatasetIO):
     """Periodic steady state of the LTV equation over one mesh cycle.
 
     Attributes
@@ -173,6 +176,24 @@ class PeriodicResponse:
     mesh_frequency_hz : float
     """
 
+    _DIMS: ClassVar = {
+        "time": ("time",),
+        "delta": ("time",),
+        "delta_dot": ("time",),
+        "cos": ("harmonic",),
+        "sin": ("harmonic",),
+        "amplitudes": ("harmonic",),
+    }
+    _UNITS: ClassVar = {
+        "time": "s",
+        "delta": "m",
+        "delta_dot": "m/s",
+        "cos": "m",
+        "sin": "m",
+        "amplitudes": "m",
+    }
+    _NESTED: ClassVar = {"floquet": FloquetResult}
+
     time: NDArray[np.float64]
     delta: NDArray[np.float64]
     delta_dot: NDArray[np.float64]
@@ -200,7 +221,7 @@ class PeriodicResponse:
 
 
 @dataclass(frozen=True)
-class LTVResponse:
+class LTVResponse(DatasetIO):
     """Exact transient of the LTV equation, sampled in time.
 
     Attributes
@@ -222,6 +243,10 @@ class LTVResponse:
     floquet : FloquetResult
     method : str
     """
+
+    _DIMS: ClassVar = {"time": ("time",), "delta": ("time",), "delta_dot": ("time",)}
+    _UNITS: ClassVar = {"time": "s", "delta": "m", "delta_dot": "m/s"}
+    _NESTED: ClassVar = {"floquet": FloquetResult}
 
     time: NDArray[np.float64]
     delta: NDArray[np.float64]
@@ -668,7 +693,7 @@ def ltv_response(
 
 
 @dataclass(frozen=True)
-class FloquetBatch:
+class FloquetBatch(DatasetIO):
     """Floquet analysis of many pairs (arrays over the pairs, in input order).
 
     Attributes
@@ -683,6 +708,16 @@ class FloquetBatch:
         Of the monodromy matrix (invariants, unit-free).
     mesh_frequency_hz : float array (n,)
     """
+
+    _DIMS: ClassVar = {
+        "spectral_radius": ("pair",),
+        "multipliers": ("pair", "multiplier"),
+        "kind_code": ("pair",),
+        "trace": ("pair",),
+        "determinant": ("pair",),
+        "mesh_frequency_hz": ("pair",),
+    }
+    _UNITS: ClassVar = {"mesh_frequency_hz": "Hz"}
 
     spectral_radius: NDArray[np.float64]
     multipliers: NDArray[np.complex128]
@@ -746,7 +781,7 @@ def floquet_many(pairs: Any, **unknown: Any) -> FloquetBatch:
 
 
 @dataclass(frozen=True)
-class PeriodicBatch:
+class PeriodicBatch(DatasetIO):
     """Exact periodic response of many pairs (arrays over the pairs, in input order).
 
     Attributes
@@ -764,6 +799,27 @@ class PeriodicBatch:
         The periodic state at t = 0 (entry of a new tooth pair): delta (m) and its rate
         (m/s); a time integration started there is periodic from the first cycle.
     """
+
+    _DIMS: ClassVar = {
+        "peak_to_peak": ("pair",),
+        "delta_max": ("pair",),
+        "delta_min": ("pair",),
+        "cos": ("pair", "harmonic"),
+        "sin": ("pair", "harmonic"),
+        "spectral_radius": ("pair",),
+        "kind_code": ("pair",),
+        "status": ("pair",),
+        "mesh_frequency_hz": ("pair",),
+        "initial_state": ("pair", "state"),
+    }
+    _UNITS: ClassVar = {
+        "peak_to_peak": "m",
+        "delta_max": "m",
+        "delta_min": "m",
+        "cos": "m",
+        "sin": "m",
+        "mesh_frequency_hz": "Hz",
+    }
 
     peak_to_peak: NDArray[np.float64]
     delta_max: NDArray[np.float64]

@@ -31,12 +31,13 @@ Methods
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import _hill
+from ._io import DatasetIO
 from ._validate import check_choice, check_frequencies, check_pair, reject_unknown
 from .errors import ParameterError, check_int
 from .fourier import mesh_fourier
@@ -51,7 +52,7 @@ _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(3)
 
 
 @dataclass(frozen=True)
-class HarmonicBalance:
+class HarmonicBalance(DatasetIO):
     """Harmonic-balance solution over a set of mesh frequencies.
 
     Attributes
@@ -70,6 +71,14 @@ class HarmonicBalance:
     speed_dependent_friction : bool
         True if the friction coefficients were recomputed for every frequency.
     """
+
+    _DIMS: ClassVar = {
+        "frequencies": ("frequency",),
+        "cos": ("frequency", "harmonic"),
+        "sin": ("frequency", "harmonic"),
+        "status": ("frequency",),
+    }
+    _UNITS: ClassVar = {"frequencies": "Hz", "cos": "m", "sin": "m"}
 
     frequencies: NDArray[np.float64]
     cos: NDArray[np.float64]
