@@ -126,3 +126,61 @@ def test_paper_all_writes_index(runner, tmp_path):
     for n in paper.available():
         assert (tmp_path / f"fig{n:02d}.png").exists()
         assert f"fig{n:02d}.png" in index
+
+
+def test_ltv_command_matches_the_library_and_saves_a_reloadable_result(runner, tmp_path):
+    """`geardyn ltv --set ...` analyses the changed baseline; its NetCDF reloads into the
+    PeriodicResponse that geardyn.periodic_response gives for the same pair."""
+    import json
+
+    import numpy as np
+    import xarray as xr
+
+    import geardyn as gd
+
+    out = tmp_path / "ltv"
+    args = ["ltv", "--set", "speed_rpm=3000", "--set", "damping_ratio=0.05", "--out", str(out)]
+    res = runner.invoke(main, args)
+    assert res.exit_code == 0, res.output
+    pair = gd.GearPair.vaishya_singh_2001().replace(speed_rpm=3000.0, damping_ratio=0.05)
+    ref = gd.periodic_response(pair, harmonics=10)
+    assert f"peak-to-peak {ref.peak_to_peak * 1e6:.5g} um" in res.output
+    assert "Floquet: stable" in res.output
+    with xr.open_dataset(out / "periodic_response.nc", engine="scipy") as ds:
+        back = gd.PeriodicResponse.from_dataset(ds.load())
+        assert gd.GearPair.from_dict(json.loads(ds.attrs["pair"])) == pair
+    np.testing.assert_array_equal(back.delta, ref.delta)
+    assert (out / "periodic_response.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_command_writes_a_trajectory(runner, tmp_path):
+    import xarray as xr
+
+    import geardyn as gd
+
+    args = ["simulate", "--set", "speed_rpm=3000", "--set", "damping_ratio=0.05",
+            "--cycles", "400", "--steady", "--out", str(tmp_path)]  # fmt: skip
+    res = runner.invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert "nltv/project, 3000 rpm: status ok" in res.output
+    with xr.open_dataset(tmp_path / "trajectory.nc", engine="scipy") as ds:
+        tr = gd.Trajectory.from_dataset(ds.load())
+    assert tr.status == "ok" and tr.pair.speed_rpm == 3000.0
+    assert f"peak-to-peak {tr.peak_to_peak(2) * 1e6:.5g} um" in res.output
+    assert (tmp_path / "trajectory.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    "args, pattern",
+    [
+        (["simulate", "--set", "speed_rpm"], "FIELD=NUMBER"),
+        (["ltv", "--set", "speed=3"], "field of GearPair"),
+        (["ltv", "--set", "speed_rpm=-5"], "speed_rpm"),
+        (["simulate", "--model", "ltv", "--rigid-body", "ground"], "rigid_body"),
+        (["simulate", "--cycles", "0"], "cycles"),
+    ],
+)
+def test_ltv_and_simulate_reject_bad_input_before_work(runner, tmp_path, args, pattern):
+    res = runner.invoke(main, [*args, "--out", str(tmp_path / "x")])
+    assert res.exit_code != 0 and pattern in res.output, res.output
+    assert not (tmp_path / "x").exists()

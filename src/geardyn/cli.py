@@ -103,6 +103,172 @@ def mesh(
         click.echo(f"wrote {png}")
 
 
+def _parse_set(items: tuple[str, ...]) -> dict[str, float]:
+    """``--set field=value`` options as GearPair changes (numbers only)."""
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[key.strip()] = float(value)
+        except ValueError:
+            raise ParameterError(
+                "--set", item, "FIELD=NUMBER, e.g. speed_rpm=3000 or damping_ratio=0.05"
+            ) from None
+    return out
+
+
+_PAIR_ARG = click.argument(
+    "pair_toml", required=False, type=click.Path(exists=True, dir_okay=False, path_type=Path)
+)
+_TABLE_OPT = click.option("--table", default=None, help="Read the pair from this TOML table.")
+_SET_OPT = click.option(
+    "--set",
+    "changes",
+    multiple=True,
+    metavar="FIELD=NUMBER",
+    help="Change a numeric GearPair field (repeatable), e.g. --set speed_rpm=3000.",
+)
+
+
+def _out_opt(default: str):
+    return click.option(
+        "--out",
+        "out_dir",
+        default=default,
+        show_default=True,
+        type=click.Path(file_okay=False, path_type=Path),
+        help="Folder for the data (NetCDF) and the plot.",
+    )
+
+
+@main.command()
+@_PAIR_ARG
+@_TABLE_OPT
+@_SET_OPT
+@click.option("--harmonics", default=10, show_default=True, help="Harmonics of delta to print.")
+@_out_opt("geardyn-output/ltv")
+@_friendly
+def ltv(
+    pair_toml: Path | None,
+    table: str | None,
+    changes: tuple[str, ...],
+    harmonics: int,
+    out_dir: Path,
+) -> None:
+    """Exact LTV analysis of one operating point: Floquet stability and periodic response.
+
+    Writes periodic_response.nc (PeriodicResponse.to_dataset) and periodic_response.png.
+    """
+    from .floquet import periodic_response
+    from .plots import new_figure
+
+    pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
+    r = periodic_response(pair, harmonics=harmonics)
+    fl = r.floquet
+    click.echo(
+        f"{pair.speed_rpm:g} rpm, mesh frequency {pair.mesh_frequency_hz:.5g} Hz "
+        f"(f_n / f_mesh = {pair.natural_frequency_hz / pair.mesh_frequency_hz:.4g})"
+    )
+    mults = ", ".join(f"{m:.6g}" for m in fl.multipliers)
+    click.echo(f"Floquet: {fl.kind}, multipliers {mults}, spectral radius {fl.spectral_radius:.6g}")
+    click.echo(f"periodic response: status {r.status}; {r.message}".rstrip("; "))
+    click.echo(
+        f"  mean {r.mean * 1e6:.5g} um, peak-to-peak {r.peak_to_peak * 1e6:.5g} um "
+        f"(max {r.delta_max * 1e6:.5g} um at {r.time_of_max * 1e3:.4f} ms, "
+        f"min {r.delta_min * 1e6:.5g} um at {r.time_of_min * 1e3:.4f} ms)"
+    )
+    amps = " ".join(f"{a * 1e6:.4g}" for a in r.amplitudes[1:])
+    click.echo(f"  harmonic amplitudes 1..{r.harmonics} (um): {amps}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    nc = out_dir / "periodic_response.nc"
+    ds = r.to_dataset()
+    ds.attrs["pair"] = pair.to_json()
+    ds.to_netcdf(nc, engine="scipy")
+    fig, ax = new_figure(1, 1, figsize=(7.0, 3.2), layout="constrained")
+    ax = ax[0, 0]
+    ax.plot(r.time * 1e3, r.delta * 1e6, lw=1.0)
+    ax.set_xlabel("time in the mesh cycle (ms)")
+    ax.set_ylabel(r"$\delta$ ($\mu$m)")
+    ax.set_title(f"exact LTV periodic response, {pair.speed_rpm:g} rpm ({r.status})",
+                 fontsize="medium")  # fmt: skip
+    ax.grid(True, alpha=0.3)
+    png = out_dir / "periodic_response.png"
+    fig.savefig(png, dpi=130)
+    click.echo(f"wrote {nc}, {png}")
+
+
+@main.command()
+@_PAIR_ARG
+@_TABLE_OPT
+@_SET_OPT
+@click.option("--model", type=click.Choice(["ltv", "nltv"]), default="nltv", show_default=True)
+@click.option(
+    "--rigid-body",
+    type=click.Choice(["project", "filter", "ground"]),
+    default=None,
+    help="NLTV rigid-body treatment [default: project].",
+)
+@click.option("--cycles", default=300, show_default=True, help="Mesh cycles (budget if --steady).")
+@click.option("--solver", type=click.Choice(["dopri5", "rk4"]), default="dopri5", show_default=True)
+@click.option("--steady", is_flag=True, help="Stop once the response is periodic.")
+@click.option(
+    "--record-cycles", default=20, show_default=True, help="Last cycles kept in the record."
+)
+@_out_opt("geardyn-output/simulate")
+@_friendly
+def simulate(
+    pair_toml: Path | None,
+    table: str | None,
+    changes: tuple[str, ...],
+    model: str,
+    rigid_body: str | None,
+    cycles: int,
+    solver: str,
+    steady: bool,
+    record_cycles: int,
+    out_dir: Path,
+) -> None:
+    """Integrate one operating point in time (LTV or NLTV model).
+
+    Writes trajectory.nc (Trajectory.to_dataset; reload with
+    geardyn.Trajectory.from_dataset) and trajectory.png (delta(t) and its spectrum).
+    """
+    from .plots import new_figure, spectrum_plot, time_plot
+    from .simulation import simulate as _simulate
+    from .solvers import RK4, DoPri5, Record
+
+    pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
+    tr = _simulate(
+        pair,
+        model=model,
+        rigid_body=rigid_body,
+        cycles=cycles,
+        solver=RK4() if solver == "rk4" else DoPri5(),
+        steady_state=True if steady else None,
+        record=Record(cycles=record_cycles),
+    )
+    click.echo(f"{tr.model.label}, {pair.speed_rpm:g} rpm: status {tr.status} after "
+               f"{tr.cycles} cycles; {tr.message}".rstrip("; "))  # fmt: skip
+    click.echo(
+        f"  peak-to-peak {tr.peak_to_peak(2) * 1e6:.5g} um over the last 2 cycles, "
+        f"{tr.steps} steps, {tr.n_events} friction events"
+    )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    nc = out_dir / "trajectory.nc"
+    tr.to_dataset().to_netcdf(nc, engine="scipy")
+    fig, axes = new_figure(2, 1, figsize=(7.0, 6.0), layout="constrained")
+    time_plot(tr, axes=axes[0, 0], title=f"{tr.model.label}, {pair.speed_rpm:g} rpm")
+    recorded = tr.time.size // tr.samples_per_cycle if tr.samples_per_cycle else 0
+    if recorded >= 2:  # the spectrum of the later half of the record (past the transient)
+        spectrum_plot(tr, cycles=recorded // 2, axes=axes[1, 0], x="order",
+                      title=f"spectrum of the last {recorded // 2} cycles")  # fmt: skip
+    png = out_dir / "trajectory.png"
+    fig.savefig(png, dpi=130)
+    click.echo(f"wrote {nc}, {png}")
+
+
 @main.command()
 @click.option(
     "--figure",
