@@ -212,11 +212,11 @@ class Trajectory:
         cyc = self._cycle
         tc, win = cyc.t_c, 0.05
         field_ = "Trajectory.reversal_shift()"
-        ev = self.events
+        ev = self.events[self.events[:, 1] == cyc.pitch_pair]
         if isinstance(self.model, NLTV) and len(ev):
             centre = (np.round(ev[-1, 0] / tc - cyc.phase_b) + cyc.phase_b) * tc
-            near = ev[(np.abs(ev[:, 0] - centre) < win * tc) & (ev[:, 1] == cyc.pitch_pair)]
-            if len(near) == 1 and near[0, 0] > ev[-1, 0] - tc:
+            near = ev[np.abs(ev[:, 0] - centre) < win * tc]
+            if len(near) == 1:
                 return float(near[0, 0] - centre)
             raise ParameterError(
                 field_, f"{len(near)} events at the last pitch-point passage", "exactly one",
