@@ -315,7 +315,15 @@ def main() -> None:
     pick = goodidx[np.linspace(0, goodidx.size - 1, nscipy).astype(int)]
     times = []
     errs = []
+    # interleaved: before each solve_ivp point, one timed batch of each headline solver, so
+    # that both sides of the headline ratio sample the same spells of a shared machine
+    headline = {"RK4() [default]": RK4(), "RK4(alpha=0.4)": RK4(alpha=0.4)}
+    paired: dict[str, list[float]] = {k: [] for k in headline}
     for q in pick:
+        for name, solver in headline.items():
+            t0 = time.perf_counter()
+            gd.simulate_many(pairs, solver=solver, **kw)
+            paired[name].append((time.perf_counter() - t0) / npts)
         p = pairs[sub[q]]
         t0 = time.perf_counter()
         p2p, nfev = scipy_point(p)
@@ -336,6 +344,14 @@ def main() -> None:
             f"  speed-up {name:32s} {t_scipy / per_point:6.0f} x wall, "
             f"{t_scipy / cpu_point:6.0f} x per CPU core   (p2p error {err:.1e})"
         )
+    print("  headline, interleaved with the solve_ivp points (mean of both sides):")
+    for name, ts in paired.items():
+        err = results["RK4(alpha=0.25) [default]" if "default" in name else "RK4(alpha=0.4)"][2]
+        print(
+            f"  speed-up {name:32s} {t_scipy / np.mean(ts):6.0f} x wall "
+            f"(batch {np.mean(ts) * 1e3:.2f} ms/point, range {min(ts) * 1e3:.2f}-"
+            f"{max(ts) * 1e3:.2f}; p2p error {err:.1e})"
+        )
 
     # plain compiled RK4: cost per step
     p = pairs[npts // 2]
@@ -345,17 +361,25 @@ def main() -> None:
     x0 = np.array([p.normal_load / p.mean_stiffness, 0.0])
     plain_rk4(par, ea, eb, x0, 10, 1e-6)
     nst = 2_000_000
-    t0 = time.perf_counter()
-    plain_rk4(par, ea, eb, x0, nst, p.mesh_period / 64)
-    plain_ns = (time.perf_counter() - t0) / nst * 1e9
-    one = gd.simulate(p, solver=RK4(), threads=1, **kw)
-    t0 = time.perf_counter()
-    for _ in range(5):
-        one = gd.simulate(p, solver=RK4(), threads=1, **kw)
-    eng_ns = (time.perf_counter() - t0) / 5 / one.steps * 1e9
+    plain = []
+    for _ in range(3):  # best of 3: the VM is shared, the minimum is the machine's cost
+        t0 = time.perf_counter()
+        plain_rk4(par, ea, eb, x0, nst, p.mesh_period / 64)
+        plain.append((time.perf_counter() - t0) / nst * 1e9)
+    plain_ns = min(plain)
+    # one long run, so that the per-call Python work (validation, packing) is negligible
+    long = {**kw, "cycles": 30_000, "record": Record(samples_per_cycle=0)}
+    eng = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        one = gd.simulate(p, solver=RK4(), threads=1, **long)
+        eng.append((time.perf_counter() - t0) / one.steps * 1e9)
+    eng_ns = min(eng)
     print(
-        f"\n  cost per RK4 step, one thread: plain compiled RK4 (no breakpoints, no bookkeeping) "
-        f"{plain_ns:.0f} ns; geardyn RK4 {eng_ns:.0f} ns (ratio {eng_ns / plain_ns:.2f})"
+        f"\n  cost per RK4 step, one thread, best of 3: plain compiled RK4 (no breakpoints, no "
+        f"bookkeeping) {plain_ns:.0f} ns (runs {', '.join(f'{v:.0f}' for v in plain)}); "
+        f"geardyn RK4 {eng_ns:.0f} ns over {one.steps} steps (runs "
+        f"{', '.join(f'{v:.0f}' for v in eng)}); ratio {eng_ns / plain_ns:.2f}"
     )
 
 
