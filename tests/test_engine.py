@@ -311,6 +311,9 @@ def test_steady_state_stops_early_and_reports_not_converged():
         (dict(record=64), "record"),
         (dict(initial="rest"), "initial"),
         (dict(divergence=0.5), "divergence"),
+        # results that cannot fit in memory: refused up front, not a MemoryError midway
+        (dict(cycles=10**12), "cycles"),
+        (dict(record=Record(samples_per_cycle=10**9, cycles=10**6)), "record"),
     ],
 )
 def test_invalid_arguments_raise_naming_the_argument(kwargs, field):

@@ -395,6 +395,8 @@ def test_periodic_many_equals_loop(baseline):
             lambda p: geardyn.ltv_response(p, divergence_limit=-1.0),
             "ltv_response(divergence_limit)",
         ),
+        (lambda p: geardyn.ltv_response(p, cycles=10**12), "ltv_response(cycles)"),
+        (lambda p: geardyn.periodic_response(p, samples=10**11), "periodic_response(samples)"),
         (lambda p: geardyn.floquet("pair"), "floquet(pair)"),
         (lambda p: geardyn.floquet_many([p, 3]), "floquet_many(pairs[1])"),
         (lambda p: geardyn.floquet_many(p), "floquet_many(pairs)"),

@@ -53,6 +53,14 @@ def test_store_equals_memory(baseline, tmp_path):
         ({"speed_rpm": [[1, 2]]}, r"1-D"),
         ({"speed_rpm": []}, r"non-empty"),
         ({"damping_ratio": [0.01, np.nan]}, r"finite"),
+        # 10^12 points: the dataset cannot fit in memory, refused up front
+        (
+            {
+                "speed_rpm": np.linspace(500, 14e3, 10**6),
+                "damping_ratio": np.linspace(0, 0.1, 10**6),
+            },
+            r"sweep axes.*half the memory",
+        ),
     ],
 )
 def test_bad_axes_fail_before_work(baseline, tmp_path, kwargs, pattern):

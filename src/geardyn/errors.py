@@ -8,6 +8,7 @@ Numerical failures of a single run are *not* exceptions: results carry a ``statu
 from __future__ import annotations
 
 import math
+import os
 from numbers import Integral, Real
 
 __all__ = ["GeardynError", "ParameterError", "ConfigError"]
@@ -114,3 +115,25 @@ def check_int(field: str, value: object, *, lo: int) -> int:
     if n < lo:
         raise ParameterError(field, value, allowed)
     return n
+
+
+def _memory_limit() -> float:
+    """Half the machine's physical memory, bytes (inf if unknown)."""
+    try:
+        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+        return math.inf
+
+
+def check_memory(field: str, value: object, need_bytes: float, hint: str = "") -> None:
+    """Raise :class:`ParameterError` on ``field`` if a result would need more than half the
+    physical memory: a clear error before any work instead of a MemoryError midway."""
+    limit = _memory_limit()
+    if need_bytes > limit:
+        raise ParameterError(
+            field,
+            value,
+            f"a size whose results fit in half the memory ({limit / 2**30:.1f} GiB); "
+            f"this one needs {need_bytes / 2**30:.3g} GiB",
+            hint,
+        )

@@ -53,7 +53,7 @@ from . import _transfer as tr
 from ._io import DatasetIO
 from ._ltv_model import LTVCycle, build_cycle
 from ._validate import check_choice, check_pair, reject_unknown
-from .errors import ParameterError, check_int, check_real
+from .errors import ParameterError, check_int, check_memory, check_real
 from .pair import GearPair
 from .spectrum import Spectrum, amplitude_spectrum
 from .status import Status
@@ -427,6 +427,7 @@ def periodic_response(
     check_pair("periodic_response", pair)
     harmonics = check_int("periodic_response(harmonics)", harmonics, lo=1)
     samples = check_int("periodic_response(samples)", samples, lo=16)
+    check_memory("periodic_response(samples)", samples, 64.0 * samples, "fewer samples")
     cyc, meth = _resolve("periodic_response", pair, method)
     if meth == "closed_form":
         from . import _ltv_kernel
@@ -603,6 +604,9 @@ def ltv_response(
     check_pair("ltv_response", pair)
     cycles = check_int("ltv_response(cycles)", cycles, lo=1)
     spc = check_int("ltv_response(samples_per_cycle)", samples_per_cycle, lo=2)
+    # time, delta, delta_dot, plus the state history of the exact propagation
+    check_memory("ltv_response(cycles)", cycles, 48.0 * cycles * spc,
+                 "fewer cycles or samples_per_cycle")  # fmt: skip
     cyc, meth = _resolve("ltv_response", pair, method)
     dref = cyc.delta_ref
     limit = 1e4 * dref if divergence_limit is None else divergence_limit

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .errors import ParameterError, check_int, check_real, reject_unknown
+from .errors import ParameterError, check_int, check_memory, check_real, reject_unknown
 from .models import Model, RigidBody, make_model
 from .pair import GearPair
 from .solvers import DoPri5, Record, Solver, SteadyState
@@ -166,12 +166,29 @@ def simulate_many(
                 "threads", threads, f"at most {numba.config.NUMBA_NUM_THREADS} on this machine"
             )
     init = _initial(initial, len(pairs))
+    _check_memory(len(pairs), cycles, record)
 
     from ._engine._run import run
 
     return run(
         pairs, mdl, solver, steady_state, record, cycles, init, divergence, event_tol, threads
     )
+
+
+#: doubles per recorded sample (delta, ddelta, rigid-body velocity and extra, mu_1, mu_2)
+_SAMPLE_DOUBLES = 6
+
+
+def _check_memory(n: int, cycles: int, record: Record) -> None:
+    """Refuse, before any work, a run whose result arrays cannot fit in memory."""
+    per_cycle = 16.0 * cycles  # per-cycle extrema of delta
+    samples = 8.0 * _SAMPLE_DOUBLES * record.samples_per_cycle * record.kept_cycles(cycles)
+    events = 40.0 * record.events
+    need = n * (per_cycle + samples + events)
+    if samples >= max(per_cycle, events):
+        check_memory("record", record, need, "record fewer samples or cycles, or split the run")
+    else:
+        check_memory("cycles", cycles, need, "each cycle keeps 16 bytes per point")
 
 
 def _initial(initial: Any, n: int) -> list[tuple[float, float]] | None:

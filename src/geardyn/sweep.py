@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import analyses as _analyses
-from .errors import ParameterError, check_int
+from .errors import ParameterError, check_int, check_memory
 from .grid import Grid
 from .pair import GearPair
 from .status import Status
@@ -97,7 +97,6 @@ def sweep(
         if k in all_axes:
             raise ParameterError(f"sweep axis {k!r}", v, "given once (axes= or keyword)")
         all_axes[k] = v
-    grid = Grid(pair, all_axes)
     chunk_size = check_int("sweep(chunk_size)", chunk_size, lo=1)
     if isinstance(analyses, str | _analyses.Analysis):
         analyses = [analyses]
@@ -107,6 +106,8 @@ def sweep(
     names = [a.name for a in objs]
     if len(set(names)) != len(names):
         raise ParameterError("sweep(analyses)", names, "each analysis at most once")
+    _check_size(all_axes, objs)  # before the axes' values are validated one by one
+    grid = Grid(pair, all_axes)
     layout = _Layout(grid, objs, chunk_size)
     client, close = _client(scheduler)
     try:
@@ -115,6 +116,19 @@ def sweep(
         return _run_store(layout, Path(store), client, progress, overwrite)
     finally:
         close()
+
+
+def _check_size(axes: Mapping[str, ArrayLike], objs: list[_analyses.Analysis]) -> None:
+    """Refuse a grid whose dataset (held in memory when returned) cannot fit in memory."""
+    per_point = 9  # the status and L_delta variables of the layout
+    for a in objs:
+        for v in a.variables().values():
+            size = 1 if v.dtype in ("status", "code") else 8
+            per_point += size * math.prod(len(x) for _, x in v.extra_dims)
+    shape = {k: int(np.size(v)) for k, v in axes.items()}
+    check_memory("sweep axes", shape, float(per_point) * math.prod(shape.values()),
+                 "the returned dataset is held in memory: sweep fewer points, "
+                 "or split the grid into several sweeps")  # fmt: skip
 
 
 def open_sweep(store: str | Path) -> xr.Dataset:
