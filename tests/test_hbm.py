@@ -254,6 +254,8 @@ def test_vectorised_equals_pointwise(baseline):
         ({"mesh_freq_hz": [1e3], "method": "paper", "harmonics": 5}, "harmonic_balance(harmonics)"),
         ({"mesh_freq_hz": [1e3], "method": "galerkin"}, "harmonic_balance(method)"),
         ({"mesh_freq_hz": [1e3], "harmonic": 5}, "harmonic_balance(harmonic=...)"),
+        # sizes whose arrays cannot fit in memory: refused before any work
+        ({"mesh_freq_hz": [1e3, 2e3], "harmonics": 10**5}, "harmonic_balance(harmonics)"),
         ({"harmonics": 5}, None),
     ],
 )

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from . import _hill
 from ._io import DatasetIO
 from ._validate import check_choice, check_frequencies, check_pair, reject_unknown
-from .errors import ParameterError, check_int
+from .errors import ParameterError, check_int, check_memory
 from .fourier import mesh_fourier
 from .mesh import MeshCycle
 from .pair import GearPair
@@ -154,6 +154,15 @@ def harmonic_balance(
             if parameter_harmonics is None
             else check_int("harmonic_balance(parameter_harmonics)", parameter_harmonics, lo=0)
         )
+    m = 2 * h + 1
+    out_bytes = 24.0 * freqs.size * m  # solution, cos, sin
+    work_bytes = 16.0 * min(chunk, freqs.size) * m * m  # one chunk of balance matrices
+    if work_bytes > out_bytes:
+        check_memory("harmonic_balance(harmonics)", h, out_bytes + work_bytes,
+                     "fewer harmonics, or a smaller chunk")  # fmt: skip
+    else:
+        check_memory("harmonic_balance(mesh_freq_hz)", f"{freqs.size} frequencies",
+                     out_bytes + work_bytes, "fewer frequencies, or several calls")  # fmt: skip
     a_k, a_c, a_m, eps, load, fr_const, mf = balance_parts(pair, h, p, method)
     smooth = not pair.friction.piecewise_constant
     w_all = 2.0 * np.pi * freqs
