@@ -24,6 +24,7 @@ import numpy as np
 
 import geardyn as gd
 from geardyn.friction import Arctan
+from geardyn.paper._nltv_common import fig11_pair
 from geardyn.solvers import Record, SteadyState
 
 KW = dict(
@@ -34,9 +35,8 @@ KW = dict(
 
 
 def fig11(rpm: float = 1490.0) -> gd.GearPair:
-    return gd.GearPair.vaishya_singh_2001().replace(
-        contact_ratio=1.532, damping_ratio=0.05, speed_rpm=rpm, static_te=gd.StaticTE()
-    )
+    """The Figure 11/12 pair (the one geardyn's paper figures use) at another speed."""
+    return fig11_pair().replace(speed_rpm=rpm)
 
 
 def main() -> None:

@@ -162,7 +162,7 @@ def ltv(
     Writes periodic_response.nc (PeriodicResponse.to_dataset) and periodic_response.png.
     """
     from .floquet import periodic_response
-    from .plots import new_figure
+    from .plots import periodic_response_plot
 
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
     r = periodic_response(pair, harmonics=harmonics)
@@ -186,14 +186,8 @@ def ltv(
     ds = r.to_dataset()
     ds.attrs["pair"] = pair.to_json()
     ds.to_netcdf(nc, engine="scipy")
-    fig, ax = new_figure(1, 1, figsize=(7.0, 3.2), layout="constrained")
-    ax = ax[0, 0]
-    ax.plot(r.time * 1e3, r.delta * 1e6, lw=1.0)
-    ax.set_xlabel("time in the mesh cycle (ms)")
-    ax.set_ylabel(r"$\delta$ ($\mu$m)")
-    ax.set_title(f"exact LTV periodic response, {pair.speed_rpm:g} rpm ({r.status})",
-                 fontsize="medium")  # fmt: skip
-    ax.grid(True, alpha=0.3)
+    title = f"exact LTV periodic response, {pair.speed_rpm:g} rpm ({r.status})"
+    fig = periodic_response_plot(r, title=title)
     png = out_dir / "periodic_response.png"
     fig.savefig(png, dpi=130)
     click.echo(f"wrote {nc}, {png}")

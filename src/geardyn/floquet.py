@@ -40,6 +40,7 @@ the batched :func:`floquet_many`, :func:`periodic_many` (see :mod:`geardyn._batc
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -1016,6 +1017,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
             "floquet_zones(mesh_freq_hz)", mesh_freq_hz, "at least 2 increasing frequencies"
         )
     pm, pp = _char_poly_scan(pair, f)
+    edge = functools.partial(brentq, xtol=1e-12, rtol=1e-11)  # a zone edge, refined
     zones: list[Zone] = []
     for which, kind in ((0, "period_doubling"), (1, "saddle_node")):
         val = (pm, pp)[which]
@@ -1026,7 +1028,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
         neg = val < 0
         edges = []
         for i in np.nonzero(neg[:-1] != neg[1:])[0]:
-            edges.append(brentq(g, f[i], f[i + 1], xtol=1e-12, rtol=1e-11))
+            edges.append(edge(g, f[i], f[i + 1]))
         bounds = ([f[0]] if neg[0] else []) + edges
         if len(bounds) % 2:
             bounds.append(f[-1])
@@ -1040,7 +1042,6 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
             m = minimize_scalar(g, bounds=(lo, hi), method="bounded",
                                 options={"xatol": 1e-10 * hi})  # fmt: skip
             if m.fun < 0:
-                pairs.append((brentq(g, lo, m.x, xtol=1e-12, rtol=1e-11),
-                              brentq(g, m.x, hi, xtol=1e-12, rtol=1e-11)))  # fmt: skip
+                pairs.append((edge(g, lo, m.x), edge(g, m.x, hi)))
         zones += [Zone(float(a), float(b), kind) for a, b in pairs]
     return sorted(zones, key=lambda z: z.lo)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..mesh import mesh_cycle
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
@@ -56,7 +55,6 @@ def build(quick: bool = False) -> FigureOutput:
             for r in ("project", "filter", "ground")}  # fmt: skip
     rb = {r: tr.peak_to_peak(2) for r, tr in runs.items()}
     # where NLTV friction reverses in steady state, against the kinematic pitch point t_b
-    cyc = mesh_cycle(pair)
     shift = runs["project"].reversal_shift()
     ss_ltv = simulate(pair, model="ltv", **kw).peak_to_peak(2)
     data = xr.Dataset(
@@ -84,8 +82,8 @@ def build(quick: bool = False) -> FigureOutput:
         "same, but not identical: with geardyn's baseline the 9th harmonic is close to the "
         "natural frequency, and the vibratory sliding velocity moves the instant at which friction "
         f"reverses from the kinematic pitch point by {shift * 1e6:.1f} us "
-        f"({shift / cyc.t_c * 100:.1f} % of the mesh period), which acts as a small damping (NLTV "
-        "below LTV by "
+        f"({shift / pair.mesh_period * 100:.1f} % of the mesh period), which acts as a small "
+        "damping (NLTV below LTV by "
         f"{(p2p_l / p2p_n - 1) * 100:.1f} %; at 3000 rpm, between super-harmonic resonances, "
         "the two agree within 0.2 %). Rigid-body treatments at steady state: project "
         f"{rb['project'] * 1e6:.4g} um, filter {rb['filter'] * 1e6:.4g} um "

@@ -8,7 +8,7 @@ Mesh cycle
     :func:`mesh_plot` (the paper's Figure 2)
 Exact LTV analyses
     :func:`harmonic_balance_plot`, :func:`subharmonic_plot`, :func:`floquet_plot`,
-    :func:`spectrum_grid_plot`, :func:`shade_zones`
+    :func:`periodic_response_plot`, :func:`spectrum_grid_plot`, :func:`shade_zones`
 Time integration
     :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`
 Sweeps
@@ -19,6 +19,7 @@ from ._figure import new_figure
 from .ltv import (
     floquet_plot,
     harmonic_balance_plot,
+    periodic_response_plot,
     shade_zones,
     spectrum_grid_plot,
     subharmonic_plot,
@@ -33,6 +34,7 @@ __all__ = [
     "harmonic_balance_plot",
     "subharmonic_plot",
     "floquet_plot",
+    "periodic_response_plot",
     "spectrum_grid_plot",
     "shade_zones",
     "time_plot",

@@ -16,7 +16,7 @@ from ._figure import new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from ..floquet import FloquetBatch, LTVResponse, Zone
+    from ..floquet import FloquetBatch, LTVResponse, PeriodicResponse, Zone
     from ..hbm import HarmonicBalance
     from ..subharmonic import SubharmonicDeterminant
 
@@ -24,6 +24,7 @@ __all__ = [
     "harmonic_balance_plot",
     "subharmonic_plot",
     "floquet_plot",
+    "periodic_response_plot",
     "spectrum_grid_plot",
     "shade_zones",
 ]
@@ -173,6 +174,21 @@ def floquet_plot(batch: FloquetBatch, *, ax=None, label: str | None = None) -> F
     ax.set_xlabel("mesh frequency f_0 (kHz)")
     ax.set_ylabel("spectral radius")
     ax.grid(True, alpha=0.25)
+    return fig
+
+
+def periodic_response_plot(r: PeriodicResponse, *, ax=None, title: str | None = None) -> Figure:
+    """delta (um) over one mesh cycle of an exact LTV periodic response."""
+    if ax is None:
+        fig, ax2 = new_figure(1, 1, figsize=(7.0, 3.2), layout="constrained")
+        ax = ax2[0, 0]
+    else:
+        fig = ax.figure
+    ax.plot(r.time * 1e3, r.delta * _UM, lw=1.0)
+    ax.set_xlabel("time in the mesh cycle (ms)")
+    ax.set_ylabel(r"$\delta$ ($\mu$m)")
+    ax.set_title(title or f"exact LTV periodic response ({r.status})", fontsize="medium")
+    ax.grid(True, alpha=0.3)
     return fig
 
 
