@@ -11,7 +11,8 @@ rigid_body="project", Arctan(mu0=0.1, v0=0.01 m/s), zeta = 0.05, mesh frequency
   RK45, whole 300 cycles in one call), timed on a few points in the same run and
   extrapolated per point, with its own p2p error; the speed-up ratio;
 * the cost per step of a plain compiled fixed-step RK4 of the same equation (no
-  breakpoint logic, no bookkeeping): the machine's practical limit;
+  breakpoint logic, no bookkeeping, every stage evaluated in full), against geardyn's
+  RK4 with and without the tabulated phase-only coefficients (``RK4(tabulate=...)``);
 * a separately labelled steady-state-detection variant (stops when periodic).
 
 Run: ``.venv/bin/python benchmarks/bench_nltv.py [--quick]``.
@@ -260,6 +261,7 @@ def main() -> None:
         ("RK4(alpha=0.35)", RK4(alpha=0.35)),
         ("RK4(alpha=0.25) [default]", RK4()),
         ("RK4(pitch_grading=False)", RK4(pitch_grading=False)),
+        ("RK4(tabulate=False)", RK4(tabulate=False)),
         ("DoPri5(rtol=1e-6, atol=1e-13)", DoPri5(rtol=1e-6, atol=1e-13)),
         ("DoPri5(rtol=3e-7, atol=1e-13)", DoPri5(rtol=3e-7, atol=1e-13)),
         ("DoPri5(rtol=1e-7, atol=1e-13)", DoPri5(rtol=1e-7, atol=1e-13)),
@@ -317,10 +319,14 @@ def main() -> None:
     errs = []
     # interleaved: before each solve_ivp point, one timed batch of each headline solver, so
     # that both sides of the headline ratio sample the same spells of a shared machine
-    headline = {"RK4() [default]": RK4(), "RK4(alpha=0.4)": RK4(alpha=0.4)}
+    headline = {  # name -> (solver, its row in the table above)
+        "RK4() [default]": (RK4(), "RK4(alpha=0.25) [default]"),
+        "RK4(alpha=0.4)": (RK4(alpha=0.4), "RK4(alpha=0.4)"),
+        "RK4(tabulate=False)": (RK4(tabulate=False), "RK4(tabulate=False)"),
+    }
     paired: dict[str, list[float]] = {k: [] for k in headline}
     for q in pick:
-        for name, solver in headline.items():
+        for name, (solver, _) in headline.items():
             t0 = time.perf_counter()
             gd.simulate_many(pairs, solver=solver, **kw)
             paired[name].append((time.perf_counter() - t0) / npts)
@@ -346,7 +352,7 @@ def main() -> None:
         )
     print("  headline, interleaved with the solve_ivp points (mean of both sides):")
     for name, ts in paired.items():
-        err = results["RK4(alpha=0.25) [default]" if "default" in name else "RK4(alpha=0.4)"][2]
+        err = results[headline[name][1]][2]
         print(
             f"  speed-up {name:32s} {t_scipy / np.mean(ts):6.0f} x wall "
             f"(batch {np.mean(ts) * 1e3:.2f} ms/point, range {min(ts) * 1e3:.2f}-"
@@ -369,18 +375,22 @@ def main() -> None:
     plain_ns = min(plain)
     # one long run, so that the per-call Python work (validation, packing) is negligible
     long = {**kw, "cycles": 30_000, "record": Record(samples_per_cycle=0)}
-    eng = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        one = gd.simulate(p, solver=RK4(), threads=1, **long)
-        eng.append((time.perf_counter() - t0) / one.steps * 1e9)
-    eng_ns = min(eng)
     print(
         f"\n  cost per RK4 step, one thread, best of 3: plain compiled RK4 (no breakpoints, no "
-        f"bookkeeping) {plain_ns:.0f} ns (runs {', '.join(f'{v:.0f}' for v in plain)}); "
-        f"geardyn RK4 {eng_ns:.0f} ns over {one.steps} steps (runs "
-        f"{', '.join(f'{v:.0f}' for v in eng)}); ratio {eng_ns / plain_ns:.2f}"
+        f"bookkeeping, every stage evaluated in full)\n    {plain_ns:.0f} ns "
+        f"(runs {', '.join(f'{v:.0f}' for v in plain)})"
     )
+    for name, solver in [("RK4() [default]", RK4()), ("RK4(tabulate=False)", RK4(tabulate=False))]:
+        eng = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            one = gd.simulate(p, solver=solver, threads=1, **long)
+            eng.append((time.perf_counter() - t0) / one.steps * 1e9)
+        eng_ns = min(eng)
+        print(
+            f"  geardyn {name:20s} {eng_ns:4.0f} ns over {one.steps} steps (runs "
+            f"{', '.join(f'{v:.0f}' for v in eng)}); ratio to plain {eng_ns / plain_ns:.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -32,6 +32,8 @@ from geardyn.mesh import MeshCycle
 
 class ExactCoulombProject:
     def __init__(self, pair, grid=400):
+        self.trace = None  # list of sampled delta values while a cycle is traced
+        self.trace_density = 0
         self.pair = pair
         self.cyc = cyc = MeshCycle(pair)
         self.tc = cyc.t_c
@@ -118,11 +120,33 @@ class ExactCoulombProject:
         return (self.me * vdot - self.load - f_other + k * d + c * v) / (loads[i] * w)
 
     # ------------------------------------------------------------------ run
-    def run(self, d0, v0, cycles):
+    def peak_to_peak(self, d0, v0, cycles, samples_per_cycle=20000):
+        """Peak-to-peak of delta over the last of ``cycles`` cycles from (d0, v0): the exact
+        solution sampled uniformly within each piece (about ``samples_per_cycle`` samples per
+        cycle; the sampled extremum is low by about (omega h)^2 / 8 relative)."""
+        self.trace_density = samples_per_cycle
+        self.run(d0, v0, cycles, trace_last=True)
+        d = np.asarray(self.trace)
+        self.trace = None
+        return float(d.max() - d.min())
+
+    def _sample(self, step, z, t0, t1):
+        """Append delta on a uniform grid of [t0, t1]; ``step(h)`` is the propagator."""
+        if self.trace is None or t1 <= t0:
+            return
+        n = max(2, int(math.ceil(self.trace_density * (t1 - t0) / self.tc)))
+        E = step((t1 - t0) / n)
+        for _ in range(n):
+            z = E @ z
+            self.trace.append(z[0])
+
+    def run(self, d0, v0, cycles, trace_last=False):
         d, v = d0, v0
         modes = [2, 2]
         events = []
         for n in range(cycles):
+            if trace_last and n == cycles - 1:
+                self.trace = [d]
             for j in range(len(self.knots) - 1):
                 ta, tb, k, c, loads = self._seg(j)
                 # classify at the segment start (as the engine: not logged)
@@ -172,6 +196,7 @@ class ExactCoulombProject:
                     if best is None or te < best[0]:
                         best = (te, i)
                     break
+        self._sample(lambda h: expm(A * h), z0, t, tb if best is None else best[0])
         if best is None:
             z = state(tb)
             return tb, z[0], z[1], None
@@ -223,6 +248,11 @@ class ExactCoulombProject:
                     if best is None or te < best[0]:
                         best = (te, kind)
                     break
+        if self.trace is not None:  # delta is known in closed form while stuck
+            t_end = tb if best is None else best[0]
+            n = max(2, int(math.ceil(self.trace_density * (t_end - t) / self.tc)))
+            for tt in np.linspace(t, t_end, n + 1)[1:]:
+                self.trace.append(self._stick_state(i, ts, ds, tt)[0])
         if best is None:
             d, v = self._stick_state(i, ts, ds, tb)
             return tb, d, v, None

@@ -210,6 +210,43 @@ def test_batch_equals_loop_of_single_runs(solver):
         assert tb.status == ts.status
 
 
+@pytest.mark.parametrize(
+    "model, changes",
+    [
+        ("ltv", {}),
+        ("nltv", {}),
+        ("nltv", {"friction": gd.friction.KelleyLemanski(), "face_width": 0.02}),
+        (gd.models.NLTV(gd.models.Filter()), {}),
+        (gd.models.NLTV(gd.models.Ground()), {}),
+        ("nltv", {"stiffness": "fourier"}),
+    ],
+    ids=["ltv", "nltv", "kelley-lemanski", "filter", "ground", "fourier-stiffness"],
+)
+def test_tabulated_coefficients_give_the_same_numbers(model, changes):
+    """RK4 reads the phase-only coefficients of the right-hand side from a table built once
+    per run. The table holds the values the stages would compute at the same instants, so
+    the run equals the one evaluating every stage in full to the last bit: states, cycle
+    extrema, recorded samples and located Coulomb events (sticking included, at 900 rpm)."""
+    if changes.get("stiffness") == "fourier":
+        a, b = Rectangular().fourier(12, BASE.contact_ratio)
+        changes = {"stiffness": gd.stiffness.FourierSeries(mean=a[0], a=a[1:], b=b[1:])}
+    pairs = [p.replace(**changes) for p in _points()]
+    kw = dict(model=model, cycles=25, record=Record(samples_per_cycle=16, cycles=3))
+    tab = gd.simulate_many(pairs, solver=RK4(), **kw)
+    full = gd.simulate_many(pairs, solver=RK4(tabulate=False), **kw)
+    for a, b in zip(tab, full, strict=True):
+        assert a.status == b.status == "ok"
+        np.testing.assert_array_equal(a.final_state, b.final_state)
+        np.testing.assert_array_equal(a.cycle_max, b.cycle_max)
+        np.testing.assert_array_equal(a.cycle_min, b.cycle_min)
+        np.testing.assert_array_equal(a.delta, b.delta)
+        np.testing.assert_array_equal(a.mu, b.mu)
+        np.testing.assert_array_equal(a.events, b.events)
+        assert a.steps == b.steps
+    if model != "ltv":  # the Coulomb-type points did locate events
+        assert sum(t.n_events for t in tab) > 0
+
+
 def test_identical_for_one_and_two_threads():
     """prange over independent trajectories, no fastmath: bit-identical results for 1 and
     2 threads."""

@@ -169,6 +169,28 @@ def test_ltv_and_nltv_agree_away_from_resonance():
     assert 0.01 < a / b - 1 < 0.025
 
 
+def test_figure11_gap_is_a_property_of_the_equations_not_of_the_integrator():
+    """The 1.9 % LTV-NLTV gap at the Figure 11/12 point holds for the exact solutions.
+    LTV: the exact periodic solution by matrix exponentials (tests/exact_ltv.py). NLTV with
+    Coulomb friction: the exact piecewise solution (tests/exact_coulomb.py: matrix
+    exponentials between the located sign changes of eq. 22, Filippov sliding while stuck),
+    run from the LTV periodic state for 12 cycles (the transient decays by
+    exp(-zeta omega_n t_c) = 0.06 per cycle) and sampled 20 000 times over the last one.
+    Neither uses geardyn's engine. geardyn's runs match both to 1e-5 and give the same gap:
+    measured exact 1.936 %, geardyn 1.936 %."""
+    pair = _fig11()
+    ex = ExactLTV(pair)
+    x0 = ex.periodic()
+    p_ltv = ex.peak_to_peak(x0)
+    p_nltv = ExactCoulombProject(pair).peak_to_peak(x0[0], x0[1], 12)
+    a = gd.simulate(pair, model="ltv", **STEADY).peak_to_peak(2)
+    b = gd.simulate(pair, model="nltv", **STEADY).peak_to_peak(2)
+    assert abs(a / p_ltv - 1) < 1e-5
+    assert abs(b / p_nltv - 1) < 1e-5
+    assert 0.015 < p_ltv / p_nltv - 1 < 0.025
+    assert abs((a / b - 1) - (p_ltv / p_nltv - 1)) < 2e-5
+
+
 def test_ltv_nltv_gap_comes_from_the_shifted_friction_reversal():
     """Why the Figure 11/12 point misses 1 %: with Coulomb friction the NLTV and LTV forcing
     differ only in *when* friction reverses. LTV reverses at the kinematic pitch point t_b;

@@ -57,6 +57,12 @@ class RK4(Solver):
         the pitch point, let the steps next to the pitch point shrink geometrically (ratio
         2) down to that time (default True). Costs about ``2 log2(h |dV_kin/dt| / v0)``
         extra steps per cycle.
+    tabulate : bool
+        The step grid is the same in every mesh cycle, so the parts of the right-hand side
+        that depend on the phase only (stiffness, damping, static TE, contact geometry,
+        kinematic sliding velocity) are evaluated once per run at the step nodes and read
+        from a table at every stage (default True). ``False`` evaluates them at every stage:
+        the same numbers, bit for bit, about twice as slow -- a reference for checking.
     """
 
     steps_per_cycle: int = 32
@@ -64,6 +70,7 @@ class RK4(Solver):
     min_steps_per_segment: int = 1
     steps_per_segment: int | None = None
     pitch_grading: bool = True
+    tabulate: bool = True
     scheme: ClassVar[int] = 0
     name: ClassVar[str] = "rk4"
 
@@ -89,6 +96,8 @@ class RK4(Solver):
             )
         if not isinstance(self.pitch_grading, bool):
             raise ParameterError("RK4.pitch_grading", self.pitch_grading, "True or False")
+        if not isinstance(self.tabulate, bool):
+            raise ParameterError("RK4.tabulate", self.tabulate, "True or False")
 
 
 @dataclass(frozen=True)

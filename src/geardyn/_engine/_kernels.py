@@ -80,7 +80,8 @@ Q_MAXEV = 15  # capacity of the event record
 Q_MAXSTEPS = 16  # step budget (DoPri5)
 Q_DISC = 17  # 1 if the friction law is discontinuous and the model NLTV (events)
 Q_SSPER = 18  # largest period (in cycles) accepted by the steady-state test
-NIP = 19
+Q_TAB = 19  # RK4: 1 to tabulate the phase-only coefficients at the step nodes once per run
+NIP = 20
 
 # --------------------------------------------------------------- segment table fields
 F_T0 = 0  # phase at segment start
@@ -117,6 +118,24 @@ R_MU0 = 3
 R_MU1 = 4
 R_EXTRA = 5  # filter: raw rigid-body velocity; ground: rigid-body coordinate s
 NRV = 6
+
+# phase-only coefficients of the right-hand side (``_coeffs``): one row per time
+C_K = 0  # mesh stiffness k, N/m
+C_C = 1  # mesh damping c, N s/m
+C_E = 2  # static transmission error, m
+C_DE = 3  # its time derivative, m/s
+C_XP0 = 4  # xi_p of the older tracked pair, m
+C_XP1 = 5  # xi_p of the newer tracked pair, m
+C_XG0 = 6  # xi_g = L - xi_p, m
+C_XG1 = 7
+C_W0 = 8  # friction lever on the elastic mode, a_p xi_p + a_g xi_g (dimensionless)
+C_W1 = 9
+C_R0 = 10  # friction lever on the rigid-body mode, xi_p / R_p - xi_g / R_g
+C_R1 = 11
+C_V0 = 12  # kinematic sliding velocity xi_g Omega_g - xi_p Omega_p, m/s
+C_V1 = 13
+NC = 14
+NAUX = 8  # aux[:NAUX] are outputs of the right-hand side; aux[NAUX:] its coefficient row
 
 ST_OK = 0
 ST_DIVERGED = 1
@@ -228,28 +247,52 @@ def _kl_mag(vs, load, xip, xig, p, fp):
 
 
 # ================================================================ right-hand side
-def _rhs_py(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """dx/dt at local time ``t`` in segment ``j``.
-
-    ``aux`` receives: 0, 1 friction coefficients mu_i; 2, 3 the Filippov bound of each
-    pair (discontinuous laws); 4, 5 the sliding velocities V_s,i; 6 the friction term f
-    (N); 7 the rigid-body generalised friction force (N; "filter" and "ground" only).
-    """
+def _coeffs_py(t, j, p, ip, seg, kf, ef, c, o):
+    """Phase-only coefficients at local time ``t`` in segment ``j``, into ``c[o:o + NC]``."""
     tc = p[P_TC]
     tau = t / tc
     if ip[Q_KCODE] == 0:
         k = seg[j, F_K0] + seg[j, F_K1] * (tau - seg[j, F_T0])
     else:
         k = _series(kf, ip[Q_NKH], tau)
-    c = p[P_CZ] * math.sqrt(k)
+    c[o + C_K] = k
+    c[o + C_C] = p[P_CZ] * math.sqrt(k)
     eps = 0.0
     deps = 0.0
     if ip[Q_NTE] >= 0:
         eps, deps = _series_d(ef, ip[Q_NTE], tau)
         deps = deps / tc
+    c[o + C_E] = eps
+    c[o + C_DE] = deps
+    # geometry of the two tracked pairs
+    xip0 = p[P_XIA] + (tau + 1.0) * p[P_PB]
+    xip1 = p[P_XIA] + tau * p[P_PB]
+    xig0 = p[P_L] - xip0
+    xig1 = p[P_L] - xip1
+    c[o + C_XP0] = xip0
+    c[o + C_XP1] = xip1
+    c[o + C_XG0] = xig0
+    c[o + C_XG1] = xig1
+    c[o + C_W0] = p[P_AP] * xip0 + p[P_AG] * xig0
+    c[o + C_W1] = p[P_AP] * xip1 + p[P_AG] * xig1
+    c[o + C_R0] = xip0 * p[P_IRP] - xig0 * p[P_IRG]
+    c[o + C_R1] = xip1 * p[P_IRP] - xig1 * p[P_IRG]
+    c[o + C_V0] = xig0 * p[P_WG] - xip0 * p[P_WP]
+    c[o + C_V1] = xig1 * p[P_WG] - xip1 * p[P_WP]
+
+
+def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, c, o):
+    """dx/dt from the state ``x`` and the coefficient row ``c[o:o + NC]`` (segment ``j``).
+
+    ``aux`` receives: 0, 1 friction coefficients mu_i; 2, 3 the Filippov bound of each
+    pair (discontinuous laws); 4, 5 the sliding velocities V_s,i; 6 the friction term f
+    (N); 7 the rigid-body generalised friction force (N; "filter" and "ground" only).
+    """
+    tc = p[P_TC]
+    k = c[o + C_K]
+    fmesh = k * (x[0] - c[o + C_E]) + c[o + C_C] * (x[1] - c[o + C_DE])
     delta = x[0]
     v = x[1]
-    fmesh = k * (delta - eps) + c * (v - deps)
     nl = ip[Q_MODEL]
     rb = ip[Q_RB]
     fr = ip[Q_FRIC]
@@ -264,22 +307,21 @@ def _rhs_py(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
     me = p[P_ME]
     mr = p[P_MR]
 
-    # geometry of the two tracked pairs
-    xip0 = p[P_XIA] + (tau + 1.0) * p[P_PB]
-    xip1 = p[P_XIA] + tau * p[P_PB]
-    xig0 = p[P_L] - xip0
-    xig1 = p[P_L] - xip1
+    xip0 = c[o + C_XP0]
+    xip1 = c[o + C_XP1]
+    xig0 = c[o + C_XG0]
+    xig1 = c[o + C_XG1]
     n0 = seg[j, F_N0]
     n1 = seg[j, F_N1]
-    w0 = p[P_AP] * xip0 + p[P_AG] * xig0
-    w1 = p[P_AP] * xip1 + p[P_AG] * xig1
+    w0 = c[o + C_W0]
+    w1 = c[o + C_W1]
     r0 = 0.0
     r1 = 0.0
     if rho > 0.0:  # the rigid-body velocity enters V_s and the rigid-body force is needed
-        r0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
-        r1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
-    vs0 = xig0 * p[P_WG] - xip0 * p[P_WP]
-    vs1 = xig1 * p[P_WG] - xip1 * p[P_WP]
+        r0 = c[o + C_R0]
+        r1 = c[o + C_R1]
+    vs0 = c[o + C_V0]
+    vs1 = c[o + C_V1]
     if nl == 1:
         vs0 = vs0 - w0 * v - r0 * u
         vs1 = vs1 - w1 * v - r1 * u
@@ -401,6 +443,16 @@ def _rhs_py(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
     elif nl == 1 and rb == 2:
         dx[2] = x[3]
         dx[3] = du
+
+
+_coeffs = njit(cache=True, inline="always")(_coeffs_py)
+_state = njit(cache=True, inline="always")(_state_py)
+
+
+def _rhs_py(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
+    """dx/dt at local time ``t`` in segment ``j`` (outputs in ``aux[:NAUX]``, see ``_state``)."""
+    _coeffs(t, j, p, ip, seg, kf, ef, aux, NAUX)
+    _state(x, dx, j, p, ip, seg, fp, flt, modes, aux, aux, NAUX)
 
 
 # hot paths inline the right-hand side (numba IR inlining); rare paths call it
@@ -541,6 +593,21 @@ def _rk4_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
         xo[i] = x[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
 
 
+def _rk4_tab_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o):
+    """:func:`_rk4_py` on a step of the tabulated grid: the coefficient rows of the
+    midpoint and of the end node are ``tab[o:o + NC]`` and ``tab[o + NC:o + 2 NC]``."""
+    nx = x.size
+    for st in range(1, 4):
+        cf = 1.0 if st == 3 else 0.5
+        hc = cf * h
+        for i in range(nx):
+            tmp[i] = x[i] + hc * ks[st - 1, i]
+        _state(tmp, ks[st], j, p, ip, seg, fp, flt, modes, aux, tab, o if st < 3 else o + NC)
+    h6 = h / 6.0
+    for i in range(nx):
+        xo[i] = x[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
+
+
 def _dopri_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux, atolv):
     """One Dormand-Prince step from (t, x) with slope ks[0]; result in xo, ks[6] = f(t+h, xo).
 
@@ -578,6 +645,7 @@ def _dopri_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux, 
 # event-location trial steps use copies that call the out-of-line right-hand side, which
 # keeps compile time down
 _rk4_step_inl = njit(cache=True, inline="always")(_rk4_py)
+_rk4_tab_inl = njit(cache=True, inline="always")(_rk4_tab_py)
 _dopri_step_inl = njit(cache=True, inline="always")(_dopri_py)
 
 
@@ -618,6 +686,46 @@ def _rk4_boundary(seg, j, s, t_a, t_b):
     if s <= kg:
         return t_a + hg * (math.ldexp(1.0, s) - 1.0)
     return t_a + g + (s - kg) * ((t_b - t_a - g) / mu)
+
+
+@njit(cache=True)
+def _rk4_steps(seg, ip):
+    """Number of RK4 steps in one mesh cycle."""
+    n = 0
+    for j in range(ip[Q_NSEG]):
+        n += int(seg[j, F_M])
+    return n
+
+
+@njit(cache=True)
+def _rk4_table(p, ip, seg, kf, ef, tab, tt, sb):
+    """Tabulate the coefficients at the nodes of every RK4 step of the cycle.
+
+    The fixed-step grid is the same in every cycle, so the phase-only part of the
+    right-hand side (stiffness, damping, static TE, contact geometry, kinematic sliding
+    velocity) is computed once per run instead of at every stage. Step ``r`` (``sb[j]``
+    is the first step of segment ``j``) ends at ``tt[r]``; its rows start at
+    ``3 NC r``: midpoint, ``t + h`` (the last stage) and the end ``tt[r]`` (the slope
+    there). The times are formed exactly as the stepper forms them, so the tabulated
+    and the directly evaluated runs give the same numbers.
+    """
+    tc = p[P_TC]
+    r = 0
+    for j in range(ip[Q_NSEG]):
+        t_a = seg[j, F_T0] * tc
+        t_b = seg[j, F_T1] * tc
+        sb[j] = r
+        tcur = t_a
+        for s in range(int(seg[j, F_M])):
+            t1 = _rk4_boundary(seg, j, s + 1, t_a, t_b)
+            hh = t1 - tcur
+            o = 3 * NC * r
+            _coeffs(tcur + 0.5 * hh, j, p, ip, seg, kf, ef, tab, o)
+            _coeffs(tcur + 1.0 * hh, j, p, ip, seg, kf, ef, tab, o + NC)
+            _coeffs(t1, j, p, ip, seg, kf, ef, tab, o + 2 * NC)
+            tt[r] = t1
+            tcur = t1
+            r += 1
 
 
 # =============================================================== per-step bookkeeping
@@ -946,7 +1054,14 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
     ks_ = np.zeros((7, nx))  # stages of the main stepper (row 0: slope at the step start)
     kt_ = np.zeros((7, nx))  # stages of the event-location trial steps
     hist_ = np.zeros((nper, nx))
-    aux_ = np.zeros(8)
+    aux_ = np.zeros(NAUX + NC)
+    usetab = scheme == 0 and ip_[Q_TAB] == 1
+    nst = _rk4_steps(seg_, ip_) if usetab else 1
+    tab_ = np.zeros(3 * NC * nst)
+    tt_ = np.zeros(nst)
+    sb_ = np.zeros(max(ip_[Q_NSEG], 1), dtype=np.int64)
+    if usetab:
+        _rk4_table(p_, ip_, seg_, kf_, ef_, tab_, tt_, sb_)
     modes_ = np.full(2, 2, dtype=np.int64)
     hit_ = np.zeros(2, dtype=np.int64)
     p = _borrow1(p_)
@@ -968,6 +1083,9 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
     aux = _borrow1(aux_)
     modes = _borrow1(modes_)
     hit = _borrow1(hit_)
+    tab = _borrow1(tab_)
+    tt = _borrow1(tt_)
+    sb = _borrow1(sb_)
     x = ow[0]
     xn = ow[1]
     fn = ow[2]
@@ -1040,7 +1158,17 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
             nsub = 0
             while tcur < t_b:
                 # ---- one (sub)step from tcur to t1
-                if scheme == 0:
+                if scheme == 0 and usetab and nsub == 0:  # a step of the tabulated grid
+                    r = sb[j] + s
+                    o = 3 * NC * r
+                    t1 = tt[r]
+                    hh = t1 - tcur
+                    _rk4_tab_inl(hh, x, ks, xn, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o)
+                    if disc:
+                        _project_stuck(t1, xn, j, p, ip, seg, modes)
+                    _state(xn, fn, j, p, ip, seg, fp, flt, modes, aux, tab, o + 2 * NC)
+                    evals += 4
+                elif scheme == 0:
                     t1 = _rk4_boundary(seg, j, s + 1, t_a, t_b)
                     hh = t1 - tcur
                     _rk4_step_inl(
@@ -1207,6 +1335,7 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
     oi[O_REJECTS] = rejects
     # keep the owners of the borrowed views alive until here
     own[0, 0] += ks_[0, 0] + kt_[0, 0] + hist_[0, 0] + aux_[0] + modes_[0] + hit_[0]
+    own[0, 0] += tab_[0] + tt_[0] + sb_[0]
 
 
 @njit(parallel=True, cache=True, nogil=True)

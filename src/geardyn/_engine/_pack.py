@@ -329,6 +329,7 @@ def pack(
         IP[k, K.Q_NX] = nx
         IP[k, K.Q_MAXSTEPS] = solver.max_steps if isinstance(solver, DoPri5) else 0
         IP[k, K.Q_DISC] = 1 if (is_nltv and fcode in (1, 3)) else 0
+        IP[k, K.Q_TAB] = 1 if (isinstance(solver, RK4) and solver.tabulate) else 0
 
         thg0 = 0.0
         if isinstance(rb, Ground):
