@@ -135,7 +135,6 @@ C_R1 = 11
 C_V0 = 12  # kinematic sliding velocity xi_g Omega_g - xi_p Omega_p, m/s
 C_V1 = 13
 NC = 14
-NAUX = 8  # aux[:NAUX] are outputs of the right-hand side; aux[NAUX:] its coefficient row
 
 ST_OK = 0
 ST_DIVERGED = 1
@@ -247,52 +246,75 @@ def _kl_mag(vs, load, xip, xig, p, fp):
 
 
 # ================================================================ right-hand side
-def _coeffs_py(t, j, p, ip, seg, kf, ef, c, o):
-    """Phase-only coefficients at local time ``t`` in segment ``j``, into ``c[o:o + NC]``."""
+def _coeffs_py(t, j, p, ip, seg, kf, ef):
+    """Phase-only coefficients at local time ``t`` in segment ``j``: the tuple of fields
+    ``C_*`` (a tuple, so that the inlined right-hand side keeps them in registers)."""
     tc = p[P_TC]
     tau = t / tc
     if ip[Q_KCODE] == 0:
         k = seg[j, F_K0] + seg[j, F_K1] * (tau - seg[j, F_T0])
     else:
         k = _series(kf, ip[Q_NKH], tau)
-    c[o + C_K] = k
-    c[o + C_C] = p[P_CZ] * math.sqrt(k)
     eps = 0.0
     deps = 0.0
     if ip[Q_NTE] >= 0:
         eps, deps = _series_d(ef, ip[Q_NTE], tau)
         deps = deps / tc
-    c[o + C_E] = eps
-    c[o + C_DE] = deps
     # geometry of the two tracked pairs
     xip0 = p[P_XIA] + (tau + 1.0) * p[P_PB]
     xip1 = p[P_XIA] + tau * p[P_PB]
     xig0 = p[P_L] - xip0
     xig1 = p[P_L] - xip1
-    c[o + C_XP0] = xip0
-    c[o + C_XP1] = xip1
-    c[o + C_XG0] = xig0
-    c[o + C_XG1] = xig1
-    c[o + C_W0] = p[P_AP] * xip0 + p[P_AG] * xig0
-    c[o + C_W1] = p[P_AP] * xip1 + p[P_AG] * xig1
-    c[o + C_R0] = xip0 * p[P_IRP] - xig0 * p[P_IRG]
-    c[o + C_R1] = xip1 * p[P_IRP] - xig1 * p[P_IRG]
-    c[o + C_V0] = xig0 * p[P_WG] - xip0 * p[P_WP]
-    c[o + C_V1] = xig1 * p[P_WG] - xip1 * p[P_WP]
+    return (
+        k,
+        p[P_CZ] * math.sqrt(k),
+        eps,
+        deps,
+        xip0,
+        xip1,
+        xig0,
+        xig1,
+        p[P_AP] * xip0 + p[P_AG] * xig0,
+        p[P_AP] * xip1 + p[P_AG] * xig1,
+        xip0 * p[P_IRP] - xig0 * p[P_IRG],
+        xip1 * p[P_IRP] - xig1 * p[P_IRG],
+        xig0 * p[P_WG] - xip0 * p[P_WP],
+        xig1 * p[P_WG] - xip1 * p[P_WP],
+    )
 
 
-def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, c, o):
-    """dx/dt from the state ``x`` and the coefficient row ``c[o:o + NC]`` (segment ``j``).
+def _row_py(tab, o):
+    """The coefficient tuple stored at ``tab[o:o + NC]``."""
+    return (
+        tab[o],
+        tab[o + 1],
+        tab[o + 2],
+        tab[o + 3],
+        tab[o + 4],
+        tab[o + 5],
+        tab[o + 6],
+        tab[o + 7],
+        tab[o + 8],
+        tab[o + 9],
+        tab[o + 10],
+        tab[o + 11],
+        tab[o + 12],
+        tab[o + 13],
+    )
+
+
+def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
+    """dx/dt from the state ``x`` and the coefficients ``cf`` (of ``_coeffs``) in segment ``j``.
 
     ``aux`` receives: 0, 1 friction coefficients mu_i; 2, 3 the Filippov bound of each
     pair (discontinuous laws); 4, 5 the sliding velocities V_s,i; 6 the friction term f
     (N); 7 the rigid-body generalised friction force (N; "filter" and "ground" only).
     """
     tc = p[P_TC]
-    k = c[o + C_K]
-    fmesh = k * (x[0] - c[o + C_E]) + c[o + C_C] * (x[1] - c[o + C_DE])
+    k, c, eps, deps, xip0, xip1, xig0, xig1, w0, w1, cr0, cr1, vs0, vs1 = cf
     delta = x[0]
     v = x[1]
+    fmesh = k * (delta - eps) + c * (v - deps)
     nl = ip[Q_MODEL]
     rb = ip[Q_RB]
     fr = ip[Q_FRIC]
@@ -307,21 +329,13 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, c, o):
     me = p[P_ME]
     mr = p[P_MR]
 
-    xip0 = c[o + C_XP0]
-    xip1 = c[o + C_XP1]
-    xig0 = c[o + C_XG0]
-    xig1 = c[o + C_XG1]
     n0 = seg[j, F_N0]
     n1 = seg[j, F_N1]
-    w0 = c[o + C_W0]
-    w1 = c[o + C_W1]
     r0 = 0.0
     r1 = 0.0
     if rho > 0.0:  # the rigid-body velocity enters V_s and the rigid-body force is needed
-        r0 = c[o + C_R0]
-        r1 = c[o + C_R1]
-    vs0 = c[o + C_V0]
-    vs1 = c[o + C_V1]
+        r0 = cr0
+        r1 = cr1
     if nl == 1:
         vs0 = vs0 - w0 * v - r0 * u
         vs1 = vs1 - w1 * v - r1 * u
@@ -446,13 +460,13 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, c, o):
 
 
 _coeffs = njit(cache=True, inline="always")(_coeffs_py)
+_row = njit(cache=True, inline="always")(_row_py)
 _state = njit(cache=True, inline="always")(_state_py)
 
 
 def _rhs_py(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """dx/dt at local time ``t`` in segment ``j`` (outputs in ``aux[:NAUX]``, see ``_state``)."""
-    _coeffs(t, j, p, ip, seg, kf, ef, aux, NAUX)
-    _state(x, dx, j, p, ip, seg, fp, flt, modes, aux, aux, NAUX)
+    """dx/dt at local time ``t`` in segment ``j`` (outputs in ``aux``, see ``_state``)."""
+    _state(x, dx, j, p, ip, seg, fp, flt, modes, aux, _coeffs(t, j, p, ip, seg, kf, ef))
 
 
 # hot paths inline the right-hand side (numba IR inlining); rare paths call it
@@ -596,13 +610,15 @@ def _rk4_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
 def _rk4_tab_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o):
     """:func:`_rk4_py` on a step of the tabulated grid: the coefficient rows of the
     midpoint and of the end node are ``tab[o:o + NC]`` and ``tab[o + NC:o + 2 NC]``."""
+    cm = _row(tab, o)
+    ce = _row(tab, o + NC)
     nx = x.size
     for st in range(1, 4):
         cf = 1.0 if st == 3 else 0.5
         hc = cf * h
         for i in range(nx):
             tmp[i] = x[i] + hc * ks[st - 1, i]
-        _state(tmp, ks[st], j, p, ip, seg, fp, flt, modes, aux, tab, o if st < 3 else o + NC)
+        _state(tmp, ks[st], j, p, ip, seg, fp, flt, modes, aux, cm if st < 3 else ce)
     h6 = h / 6.0
     for i in range(nx):
         xo[i] = x[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
@@ -720,9 +736,10 @@ def _rk4_table(p, ip, seg, kf, ef, tab, tt, sb):
             t1 = _rk4_boundary(seg, j, s + 1, t_a, t_b)
             hh = t1 - tcur
             o = 3 * NC * r
-            _coeffs(tcur + 0.5 * hh, j, p, ip, seg, kf, ef, tab, o)
-            _coeffs(tcur + 1.0 * hh, j, p, ip, seg, kf, ef, tab, o + NC)
-            _coeffs(t1, j, p, ip, seg, kf, ef, tab, o + 2 * NC)
+            for q, tq in enumerate((tcur + 0.5 * hh, tcur + 1.0 * hh, t1)):
+                cf = _coeffs(tq, j, p, ip, seg, kf, ef)
+                for i in range(NC):
+                    tab[o + q * NC + i] = cf[i]
             tt[r] = t1
             tcur = t1
             r += 1
@@ -1054,7 +1071,7 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
     ks_ = np.zeros((7, nx))  # stages of the main stepper (row 0: slope at the step start)
     kt_ = np.zeros((7, nx))  # stages of the event-location trial steps
     hist_ = np.zeros((nper, nx))
-    aux_ = np.zeros(NAUX + NC)
+    aux_ = np.zeros(8)
     usetab = scheme == 0 and ip_[Q_TAB] == 1
     nst = _rk4_steps(seg_, ip_) if usetab else 1
     tab_ = np.zeros(3 * NC * nst)
@@ -1166,7 +1183,7 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
                     _rk4_tab_inl(hh, x, ks, xn, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o)
                     if disc:
                         _project_stuck(t1, xn, j, p, ip, seg, modes)
-                    _state(xn, fn, j, p, ip, seg, fp, flt, modes, aux, tab, o + 2 * NC)
+                    _state(xn, fn, j, p, ip, seg, fp, flt, modes, aux, _row(tab, o + 2 * NC))
                     evals += 4
                 elif scheme == 0:
                     t1 = _rk4_boundary(seg, j, s + 1, t_a, t_b)
