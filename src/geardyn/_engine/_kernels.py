@@ -1,10 +1,12 @@
 """numba kernels of geardyn's time-integration engine (private).
 
-One parallel kernel per scheme (:func:`run_rk4`, :func:`run_dopri5`); model, rigid-body
-treatment, friction law and stiffness representation are run-time integer codes, so
-that numba compiles each kernel once (``cache=True`` keeps the machine code on disk).
-Points are independent trajectories stepped in a ``prange`` loop: the numbers do not
-depend on the number of threads. No ``fastmath``.
+One parallel kernel, :func:`run_batch`, steps the points of a batch as independent
+trajectories in a ``prange`` loop (the numbers do not depend on the number of threads; no
+``fastmath``), each with the compiled driver of its scheme (``_point_rk4``,
+``_point_dopri``). Model, rigid-body treatment, friction law and stiffness representation
+are run-time integer codes, so that numba compiles each driver once (``cache=True`` keeps
+the machine code on disk). The right-hand side is ``_coeffs`` (phase only) then ``_state``;
+RK4 reads ``_coeffs`` from a table of its step nodes built once per run.
 
 Time is kept as (cycle index, local time within the mesh cycle); every function of the
 mesh cycle depends on the phase ``tau = t_local / t_c`` only. Each cycle is cut into the
@@ -130,7 +132,7 @@ C_XG0 = 6  # xi_g = L - xi_p, m
 C_XG1 = 7
 C_W0 = 8  # friction lever on the elastic mode, a_p xi_p + a_g xi_g (dimensionless)
 C_W1 = 9
-C_R0 = 10  # friction lever on the rigid-body mode, xi_p / R_p - xi_g / R_g
+C_R0 = 10  # lever on the rigid-body mode, xi_p / R_p - xi_g / R_g ("filter", "ground"; else 0)
 C_R1 = 11
 C_V0 = 12  # kinematic sliding velocity xi_g Omega_g - xi_p Omega_p, m/s
 C_V1 = 13
@@ -265,6 +267,11 @@ def _coeffs_py(t, j, p, ip, seg, kf, ef):
     xip1 = p[P_XIA] + tau * p[P_PB]
     xig0 = p[P_L] - xip0
     xig1 = p[P_L] - xip1
+    r0 = 0.0
+    r1 = 0.0
+    if ip[Q_MODEL] == 1 and ip[Q_RB] >= 1:  # only "filter" and "ground" use them
+        r0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
+        r1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
     return (
         k,
         p[P_CZ] * math.sqrt(k),
@@ -276,8 +283,8 @@ def _coeffs_py(t, j, p, ip, seg, kf, ef):
         xig1,
         p[P_AP] * xip0 + p[P_AG] * xig0,
         p[P_AP] * xip1 + p[P_AG] * xig1,
-        xip0 * p[P_IRP] - xig0 * p[P_IRG],
-        xip1 * p[P_IRP] - xig1 * p[P_IRG],
+        r0,
+        r1,
         xig0 * p[P_WG] - xip0 * p[P_WP],
         xig1 * p[P_WG] - xip1 * p[P_WP],
     )
@@ -331,11 +338,8 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
 
     n0 = seg[j, F_N0]
     n1 = seg[j, F_N1]
-    r0 = 0.0
-    r1 = 0.0
-    if rho > 0.0:  # the rigid-body velocity enters V_s and the rigid-body force is needed
-        r0 = cr0
-        r1 = cr1
+    r0 = cr0  # zero unless rho > 0: the rigid-body velocity enters V_s
+    r1 = cr1
     if nl == 1:
         vs0 = vs0 - w0 * v - r0 * u
         vs1 = vs1 - w1 * v - r1 * u
@@ -665,19 +669,21 @@ _rk4_tab_inl = njit(cache=True, inline="always")(_rk4_tab_py)
 _dopri_step_inl = njit(cache=True, inline="always")(_dopri_py)
 
 
-def _slow(src):
-    """A copy of a stepper whose right-hand side is the out-of-line ``_rhs``."""
-    g = dict(src.__globals__)
-    g["_rhs_inl"] = _rhs
+def _variant(src, suffix, **overrides):
+    """A compiled copy of the Python function ``src`` with some globals replaced (numba
+    freezes globals at compile time, so they act as compile-time constants)."""
     import types as _pytypes
 
-    fn = _pytypes.FunctionType(src.__code__, g, src.__name__ + "_slow")
-    fn.__qualname__ = src.__qualname__ + "_slow"  # distinct cache entry
+    g = dict(src.__globals__)
+    g.update(overrides)
+    fn = _pytypes.FunctionType(src.__code__, g, src.__name__ + suffix)
+    fn.__qualname__ = src.__qualname__ + suffix  # distinct cache entry
     return njit(cache=True)(fn)
 
 
-_rk4_step = _slow(_rk4_py)
-_dopri_step = _slow(_dopri_py)
+# copies of the steppers whose right-hand side is the out-of-line ``_rhs``
+_rk4_step = _variant(_rk4_py, "_slow", _rhs_inl=_rhs)
+_dopri_step = _variant(_dopri_py, "_slow", _rhs_inl=_rhs)
 
 
 @njit(cache=True)
@@ -1062,9 +1068,12 @@ def _switch_mode(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
 
 
 # ========================================================================= drivers
-@njit(cache=True)
-def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf):
-    """Integrate one trajectory (scheme 0 RK4, 1 DoPri5)."""
+_SCHEME = -1  # set per compiled copy of _point_py (see _variant): 0 RK4, 1 DoPri5
+
+
+def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf):
+    """Integrate one trajectory with the scheme ``_SCHEME`` (0 RK4, 1 DoPri5)."""
+    scheme = _SCHEME
     nx = ip_[Q_NX]
     nper = max(ip_[Q_SSPER], 1)
     own = np.zeros((12, nx))  # work vectors, owned here and used through borrowed views
@@ -1355,25 +1364,24 @@ def _point(scheme, p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, re
     own[0, 0] += tab_[0] + tt_[0] + sb_[0]
 
 
+# one compiled driver per scheme: the scheme is a compile-time constant there, so each
+# driver holds only its own stepper and the other's branches are compiled out
+_point_rk4 = _variant(_point_py, "_rk4", _SCHEME=0)
+_point_dopri = _variant(_point_py, "_dopri", _SCHEME=1)
+
+
 @njit(parallel=True, cache=True, nogil=True)
 def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, XF):
     """Integrate every point of the batch (prange over independent trajectories)."""
     n = P.shape[0]
     for k in prange(n):
-        _point(
-            scheme,
-            P[k],
-            IP[k],
-            SEG[k],
-            KF[k],
-            EF[k],
-            FP[k],
-            FLT[k],
-            X0[k],
-            OI[k],
-            CMAX[k],
-            CMIN[k],
-            REC[k],
-            EVR[k],
-            XF[k],
-        )
+        if scheme == 0:
+            _point_rk4(
+                P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
+                CMIN[k], REC[k], EVR[k], XF[k],
+            )  # fmt: skip
+        else:
+            _point_dopri(
+                P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
+                CMIN[k], REC[k], EVR[k], XF[k],
+            )  # fmt: skip
