@@ -200,3 +200,24 @@ def test_dask_equals_in_process(baseline, dask_client, tmp_path):
     )
     xr.testing.assert_identical(local.drop_attrs(), stored.drop_attrs())
     assert set(np.unique(local.status_nltv.values)) <= {"ok", "not_converged", "diverged"}
+
+
+def test_back_to_back_sweeps_of_one_grid_on_a_fresh_cluster(baseline):
+    """Sweeps of the same grid, one after the other on one client, all complete and agree.
+    With the grid scattered under its content hash, the second sweep re-used the key that
+    the first was releasing and failed with "lost dependencies" on every fresh cluster
+    (found by benchmarks/bench_sweep.py; 4 of 4 runs of three sweeps failed before the fix)."""
+    distributed = pytest.importorskip("dask.distributed")
+    axes = {"contact_ratio": [1.2, 1.5], "speed_rpm": [1000.0, 4000.0]}
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        runs = [
+            sweep(baseline, ["floquet"], chunk_size=2, scheduler=client, progress=False, **axes)
+            for _ in range(3)
+        ]
+    for ds in runs[1:]:
+        xr.testing.assert_identical(runs[0].drop_attrs(), ds.drop_attrs())

@@ -471,7 +471,11 @@ def _execute(layout: _Layout, todo: list[tuple[int, ...]], client, progress: boo
         else:
             from dask.distributed import as_completed
 
-            grid_f = client.scatter(layout.grid, broadcast=True)
+            # hash=False: a key of its own for every sweep. With the default content hash,
+            # a second sweep of the same grid scatters the key the first one is releasing,
+            # and the scheduler then drops it ("lost dependencies"; the same workaround is
+            # discussed in stumpy-dev/stumpy#617)
+            grid_f = client.scatter(layout.grid, broadcast=True, hash=False)
             futures = {
                 client.submit(
                     compute_block, grid_f, layout.analyses, layout.region(b), 1, pure=False
