@@ -173,7 +173,7 @@ def test_resume_after_sigkill(baseline, tmp_path):
 def dask_client():
     distributed = pytest.importorskip("dask.distributed")
     cluster = distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     client = distributed.Client(cluster)
     yield client
@@ -211,7 +211,7 @@ def test_back_to_back_sweeps_of_one_grid_on_a_fresh_cluster(baseline):
     axes = {"contact_ratio": [1.2, 1.5], "speed_rpm": [1000.0, 4000.0]}
     with (
         distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
