@@ -597,25 +597,10 @@ _DP_E = np.array(
 )
 
 
-def _rk4_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """Classical RK4 from (t, x) with slope ks[0]; stages in ks[1:4]; result in xo."""
-    nx = x.size
-    for st in range(1, 4):
-        cf = 1.0 if st == 3 else 0.5
-        hc = cf * h
-        for i in range(nx):
-            tmp[i] = x[i] + hc * ks[st - 1, i]
-        _rhs_inl(t + hc, tmp, ks[st], j, p, ip, seg, kf, ef, fp, flt, modes, aux)
-    h6 = h / 6.0
-    for i in range(nx):
-        xo[i] = x[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
-
-
-def _rk4_tab_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o):
-    """:func:`_rk4_py` on a step of the tabulated grid: the coefficient rows of the
-    midpoint and of the end node are ``tab[o:o + NC]`` and ``tab[o + NC:o + 2 NC]``."""
-    cm = _row(tab, o)
-    ce = _row(tab, o + NC)
+def _rk4_nodes_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, cm, ce):
+    """Classical RK4 step of size h from x with slope ks[0]; stages in ks[1:4]; result in
+    xo. ``cm`` and ``ce`` are the coefficients (of ``_coeffs``) at the midpoint and at the
+    end node ``t + h``."""
     nx = x.size
     for st in range(1, 4):
         cf = 1.0 if st == 3 else 0.5
@@ -626,6 +611,24 @@ def _rk4_tab_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o):
     h6 = h / 6.0
     for i in range(nx):
         xo[i] = x[i] + h6 * (ks[0, i] + 2.0 * (ks[1, i] + ks[2, i]) + ks[3, i])
+
+
+_rk4_nodes = njit(cache=True, inline="always")(_rk4_nodes_py)
+
+
+def _rk4_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
+    """Classical RK4 from (t, x), the coefficients evaluated at the stage times."""
+    cm = _coeffs(t + 0.5 * h, j, p, ip, seg, kf, ef)
+    ce = _coeffs(t + 1.0 * h, j, p, ip, seg, kf, ef)
+    _rk4_nodes(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, cm, ce)
+
+
+def _rk4_tab_py(h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, tab, o):
+    """Classical RK4 on a step of the tabulated grid: the coefficients of the midpoint and
+    of the end node are the rows ``tab[o:o + NC]`` and ``tab[o + NC:o + 2 NC]``."""
+    _rk4_nodes(
+        h, x, ks, xo, tmp, j, p, ip, seg, fp, flt, modes, aux, _row(tab, o), _row(tab, o + NC)
+    )
 
 
 def _dopri_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux, atolv):
@@ -662,8 +665,8 @@ def _dopri_py(t, h, x, ks, xo, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux, 
 
 
 # the main loop inlines the steppers (with their inlined right-hand side); the rare
-# event-location trial steps use copies that call the out-of-line right-hand side, which
-# keeps compile time down
+# event-location trial steps use copies whose stage work is out of line, which keeps
+# compile time down
 _rk4_step_inl = njit(cache=True, inline="always")(_rk4_py)
 _rk4_tab_inl = njit(cache=True, inline="always")(_rk4_tab_py)
 _dopri_step_inl = njit(cache=True, inline="always")(_dopri_py)
@@ -681,8 +684,8 @@ def _variant(src, suffix, **overrides):
     return njit(cache=True)(fn)
 
 
-# copies of the steppers whose right-hand side is the out-of-line ``_rhs``
-_rk4_step = _variant(_rk4_py, "_slow", _rhs_inl=_rhs)
+# copies of the steppers whose stage work (RK4 stage loop, DoPri5 right-hand side) is out of line
+_rk4_step = _variant(_rk4_py, "_slow", _rk4_nodes=_variant(_rk4_nodes_py, "_slow"))
 _dopri_step = _variant(_dopri_py, "_slow", _rhs_inl=_rhs)
 
 
