@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._figure import new_figure
+from ._figure import figure_axes, new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -73,12 +73,7 @@ def harmonic_balance_plot(
         Draw into these instead of a new figure.
     """
     n = len(harmonics) if stacked else 1
-    if axes is None:
-        fig, ax2 = new_figure(n, 1, figsize=(7.0, 2.4 * n + 0.6), sharex=True, layout="constrained")
-        axs = list(ax2[:, 0])
-    else:
-        axs = list(np.ravel(axes))
-        fig = axs[0].figure
+    fig, axs = figure_axes(axes, n, figsize=(7.0, 2.4 * n + 0.6), sharex=True)
     f_khz = result.frequencies * 1e-3
     for i, h in enumerate(harmonics):
         ax = axs[i if stacked else 0]
@@ -162,11 +157,7 @@ def subharmonic_plot(
 
 def floquet_plot(batch: FloquetBatch, *, ax=None, label: str | None = None) -> Figure:
     """Spectral radius of the monodromy against the mesh frequency."""
-    if ax is None:
-        fig, ax2 = new_figure(1, 1, figsize=(7.0, 3.0), layout="constrained")
-        ax = ax2[0, 0]
-    else:
-        fig = ax.figure
+    fig, (ax,) = figure_axes(ax, figsize=(7.0, 3.0))
     f = batch.mesh_frequency_hz * 1e-3
     order = np.argsort(f)
     ax.plot(f[order], batch.spectral_radius[order], color="k", lw=1.0, label=label)
@@ -179,11 +170,7 @@ def floquet_plot(batch: FloquetBatch, *, ax=None, label: str | None = None) -> F
 
 def periodic_response_plot(r: PeriodicResponse, *, ax=None, title: str | None = None) -> Figure:
     """delta (um) over one mesh cycle of an exact LTV periodic response."""
-    if ax is None:
-        fig, ax2 = new_figure(1, 1, figsize=(7.0, 3.2), layout="constrained")
-        ax = ax2[0, 0]
-    else:
-        fig = ax.figure
+    fig, (ax,) = figure_axes(ax, figsize=(7.0, 3.2))
     ax.plot(r.time * 1e3, r.delta * _UM, lw=1.0)
     ax.set_xlabel("time in the mesh cycle (ms)")
     ax.set_ylabel(r"$\delta$ ($\mu$m)")

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import ParameterError
-from ._figure import new_figure
+from ._figure import figure_axes, finish_axes
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -48,15 +48,6 @@ def _as_list(trajectories) -> list[Trajectory]:
         if not isinstance(t, Trajectory):
             raise ParameterError(f"trajectories[{i}]", t, "a geardyn.Trajectory")
     return out
-
-
-def _axes(axes, nrows=1, figsize=(7.0, 3.2)):
-    if axes is None:
-        fig, ax = new_figure(nrows, 1, figsize=figsize, layout="constrained")
-        return fig, list(ax[:, 0])
-    if not isinstance(axes, Sequence):
-        axes = [axes]
-    return axes[0].figure, list(axes)
 
 
 def _window(tr: Trajectory, cycles: int | None) -> slice:
@@ -105,7 +96,7 @@ def time_plot(
     if time_unit not in _TIME:
         raise ParameterError("time_plot(time_unit)", time_unit, "'ms' or 's'")
     scale, ylabel = _UNIT[quantity]
-    fig, (ax, *_) = _axes(axes)
+    fig, (ax, *_) = figure_axes(axes)
     for i, tr in enumerate(trs):
         w = _window(tr, cycles)
         y = np.asarray(_quantity(tr, quantity))[w] * scale
@@ -114,11 +105,7 @@ def time_plot(
         ax.plot(tr.time[w] * _TIME[time_unit], y, ls, lw=0.9, label=lab, color=f"C{i}")
     ax.set_xlabel(f"time ({time_unit})")
     ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
-    if len(trs) > 1 or labels is not None:
-        ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title, fontsize="medium")
+    finish_axes(ax, legend=len(trs) > 1 or labels is not None, title=title)
     return fig
 
 
@@ -158,7 +145,7 @@ def spectrum_plot(
     trs = _as_list(trajectories)
     if x not in ("order", "hz"):
         raise ParameterError("spectrum_plot(x)", x, "'order' or 'hz'")
-    fig, (ax, *_) = _axes(axes)
+    fig, (ax, *_) = figure_axes(axes)
     scale = 1e6 if quantity == "delta" else 1.0
     for i, tr in enumerate(trs):
         sp = tr.spectrum(cycles=cycles, quantity=quantity)
@@ -181,11 +168,7 @@ def spectrum_plot(
     ax.set_xlabel("order of the mesh frequency" if x == "order" else "frequency (kHz)")
     ax.set_ylabel(r"amplitude ($\mu$m)" if quantity == "delta" else f"amplitude of {quantity}")
     ax.set_ylim(bottom=0)
-    ax.grid(True, alpha=0.3)
-    if len(trs) > 1 or labels is not None:
-        ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title, fontsize="medium")
+    finish_axes(ax, legend=len(trs) > 1 or labels is not None, title=title)
     return fig
 
 
@@ -229,14 +212,11 @@ def sliding_velocity_plot(
     vs = getters[which]()
     w = _window(trajectory, cycles)
     t = trajectory.time[w] * _TIME[time_unit]
-    fig, (ax, *_) = _axes(axes)
+    fig, (ax, *_) = figure_axes(axes)
     for i in range(2):
         ax.plot(t, vs[w, i], lw=0.9, **_PAIR_STYLE[i])
     ax.axhline(0.0, color="0.5", lw=0.7)
     ax.set_xlabel(f"time ({time_unit})")
     ax.set_ylabel("sliding velocity $V_s$ (m/s)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    if title:
-        ax.set_title(title, fontsize="medium")
+    finish_axes(ax, legend=True, title=title)
     return fig
