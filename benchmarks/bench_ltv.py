@@ -51,7 +51,7 @@ def at(pair, f):
     return pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f))
 
 
-_FLO = importlib.import_module("geardyn.floquet")
+_FLO = importlib.import_module("geardyn._ltv.floquet")
 
 
 def numpy_periodic(pair):
@@ -69,8 +69,9 @@ def numpy_floquet(pair):
 def paired_medians(pair, rounds: int, number: int = 20) -> dict[str, float]:
     """Median over ``rounds`` of the mean time per call (``number`` calls) of each variant,
     the variants interleaved within every round so that they share the machine's load."""
-    from geardyn import _ltv_kernel, _periodic
-    from geardyn._ltv_model import build_cycle
+    from geardyn._ltv import kernel as _ltv_kernel
+    from geardyn._ltv import periodic as _periodic
+    from geardyn._ltv.cycle import build_cycle
 
     cyc = build_cycle(pair)
     wv = _periodic.velocity_scale(cyc)

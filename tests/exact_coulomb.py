@@ -27,7 +27,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
-from geardyn.mesh import MeshCycle
+from geardyn._model.mesh import MeshCycle
 
 
 class ExactCoulombProject:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import expm
 
-from geardyn.mesh import MeshCycle
+from geardyn._model.mesh import MeshCycle
 
 
 class ExactLTV:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from geardyn.mesh import MeshCycle
+from geardyn._model.mesh import MeshCycle
 
 
 def _segments(cyc):

@@ -424,8 +424,8 @@ def test_steep_arctan_quadrature_terminates(baseline):
     """A very steep arctan law (v0 = 1e-6 m/s, slope 6e4 s/m) is resolved with few panels: the
     adaptive refinement stops at the rounding noise of the sliding velocity instead of
     splitting for ever, and the result is within 1e-5 of the Coulomb limit (error ~ v0)."""
-    from geardyn._ltv_model import build_cycle
-    from geardyn._solvers import Quadrature
+    from geardyn._ltv.cycle import build_cycle
+    from geardyn._ltv.propagators import Quadrature
 
     pair = at(baseline, 2800.0, friction=fr.Arctan(mu0=0.1, v0=1e-6))
     q = Quadrature(build_cycle(pair))

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import geardyn
-from geardyn import _hill
 from geardyn import friction as fr
 from geardyn import stiffness as stf
-from geardyn.hbm import _friction_series_factory, balance_parts
+from geardyn._hb import hill as _hill
+from geardyn._hb.hbm import _friction_series_factory, balance_parts
 
 UM = 1e-6
 PEAKS = np.array([1900.0, 2800.0, 5600.0, 8000.0])

@@ -21,13 +21,13 @@ import pytest
 
 import geardyn
 from exact_ltv import ExactLTV
-from geardyn import _ltv_kernel
 from geardyn import friction as fr
 from geardyn import stiffness as stf
-from geardyn._ltv_model import build_cycle
+from geardyn._ltv import kernel as _ltv_kernel
+from geardyn._ltv.cycle import build_cycle
 from geardyn.status import Status
 
-flo_mod = importlib.import_module("geardyn.floquet")
+flo_mod = importlib.import_module("geardyn._ltv.floquet")
 BASE = geardyn.GearPair.vaishya_singh_2001()
 FRICTION = {"coulomb": fr.Coulomb(0.1), "coulomb_0.3": fr.Coulomb(0.3), "none": fr.NoFriction()}
 
@@ -211,7 +211,7 @@ def test_kernel_limits_equal_numpy_limits():
     assert _ltv_kernel._COND_LIMIT == flo_mod.per.COND_LIMIT
     import inspect
 
-    from geardyn import _transfer
+    from geardyn._ltv import transfer as _transfer
 
     tol = inspect.signature(_transfer.singular_cycle).parameters["tol"].default
     assert _ltv_kernel._SINGULAR_TOL == tol

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import geardyn
-from geardyn import _hill
-from geardyn.subharmonic import _printed_ku, subharmonic_matrix_parts
+from geardyn._hb import hill as _hill
+from geardyn._hb.subharmonic import _printed_ku, subharmonic_matrix_parts
 
 GRID = np.linspace(1000.0, 14000.0, 2601)
 

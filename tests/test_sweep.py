@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 import geardyn
-from geardyn.sweep import open_sweep, sweep
+from geardyn._sweep.run import open_sweep, sweep
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _sweep_helpers import SlowMesh  # noqa: E402

@@ -19,8 +19,11 @@ Time integration (LTV and NLTV models, compiled batched engine)
 from importlib.metadata import PackageNotFoundError, version
 
 from . import analyses, friction, models, plots, solvers, stiffness
-from .errors import ConfigError, GeardynError, ParameterError
-from .floquet import (
+from ._engine.simulation import simulate, simulate_many
+from ._engine.trajectory import Trajectory, l_delta
+from ._hb.hbm import HarmonicBalance, harmonic_balance
+from ._hb.subharmonic import SubharmonicDeterminant, subharmonic_determinant
+from ._ltv.floquet import (
     FloquetBatch,
     FloquetResult,
     LTVResponse,
@@ -34,17 +37,14 @@ from .floquet import (
     periodic_many,
     periodic_response,
 )
-from .fourier import MeshFourier, mesh_fourier
-from .hbm import HarmonicBalance, harmonic_balance
-from .mesh import MeshCycle, mesh_cycle
-from .pair import GearPair
-from .simulation import simulate, simulate_many
-from .spectrum import Spectrum
+from ._model.fourier import MeshFourier, mesh_fourier
+from ._model.mesh import MeshCycle, mesh_cycle
+from ._model.pair import GearPair
+from ._model.spectrum import Spectrum
+from ._model.transmission_error import StaticTE
+from ._sweep.run import open_sweep, sweep
+from .errors import ConfigError, GeardynError, ParameterError
 from .status import Status
-from .subharmonic import SubharmonicDeterminant, subharmonic_determinant
-from .sweep import open_sweep, sweep
-from .trajectory import Trajectory, l_delta
-from .transmission_error import StaticTE
 
 try:
     __version__ = version("geardyn")

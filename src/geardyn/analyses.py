@@ -21,8 +21,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ._model.pair import GearPair
 from .errors import ParameterError
-from .pair import GearPair
 
 __all__ = [
     "Analysis",
@@ -116,7 +116,7 @@ class Mesh(Analysis):
         }
 
     def compute(self, pairs):
-        from .fourier import mesh_fourier
+        from ._model.fourier import mesh_fourier
 
         fn = np.array([p.natural_frequency_hz for p in pairs])
         fm = np.array([p.mesh_frequency_hz for p in pairs])
@@ -150,7 +150,7 @@ class Floquet(Analysis):
         }
 
     def compute(self, pairs):
-        from .floquet import floquet_many
+        from ._ltv.floquet import floquet_many
 
         b = floquet_many(list(pairs))
         kind = np.asarray(b.kind).astype(object)
@@ -188,7 +188,7 @@ class Harmonics(Analysis):
         }
 
     def compute(self, pairs):
-        from .floquet import periodic_many
+        from ._ltv.floquet import periodic_many
 
         b = periodic_many(list(pairs), harmonics=self.harmonics)
         return {
@@ -301,8 +301,8 @@ class _TimeIntegration(Analysis):
         return list(_periodic_starts(tuple(pairs)))
 
     def _shooting_runs(self, pairs: list[GearPair]):
-        from . import _batch
-        from ._engine._shoot import periodic_runs
+        from ._engine.shoot import periodic_runs
+        from ._ltv import batch as _batch
         from .models import make_model
 
         kw = self._run_kwargs()
@@ -314,7 +314,7 @@ class _TimeIntegration(Analysis):
         return trajs
 
     def compute(self, pairs):
-        from .simulation import simulate_many
+        from ._engine.simulation import simulate_many
 
         pairs = list(pairs)
         if self.initial == "shooting":
@@ -332,9 +332,9 @@ class _TimeIntegration(Analysis):
 
 @functools.lru_cache(maxsize=2)  # the LTV and NLTV analyses of one sweep block share it
 def _periodic_starts(pairs: tuple[GearPair, ...]) -> tuple[tuple[float, float], ...]:
-    from ._engine._pack import initial_state
-    from .floquet import periodic_many
-    from .mesh import MeshCycle
+    from ._engine.pack import initial_state
+    from ._ltv.floquet import periodic_many
+    from ._model.mesh import MeshCycle
 
     pb = periodic_many(list(pairs))
     out = []

@@ -36,7 +36,7 @@ def main() -> None:
 
 
 def _load_pair(path: Path | None, table: str | None):
-    from .pair import GearPair
+    from ._model.pair import GearPair
 
     if path is None:
         return GearPair.vaishya_singh_2001()
@@ -68,8 +68,8 @@ def mesh(
     "vaishya_singh_2001"` starts from the paper's baseline). Without it, the
     baseline is analysed.
     """
-    from .fourier import mesh_fourier
-    from .mesh import MeshCycle
+    from ._model.fourier import mesh_fourier
+    from ._model.mesh import MeshCycle
 
     pair = _load_pair(pair_toml, table)
     cyc = MeshCycle(pair)
@@ -161,7 +161,7 @@ def ltv(
 
     Writes periodic_response.nc (PeriodicResponse.to_dataset) and periodic_response.png.
     """
-    from .floquet import periodic_response
+    from ._ltv.floquet import periodic_response
     from .plots import periodic_response_plot
 
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
@@ -229,8 +229,8 @@ def simulate(
     Writes trajectory.nc (Trajectory.to_dataset; reload with
     geardyn.Trajectory.from_dataset) and trajectory.png (delta(t) and its spectrum).
     """
+    from ._engine.simulation import simulate as _simulate
     from .plots import new_figure, spectrum_plot, time_plot
-    from .simulation import simulate as _simulate
     from .solvers import RK4, DoPri5, Record
 
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
@@ -339,8 +339,8 @@ def sweep_cmd(
     See `geardyn.sweepfile` for the format: [pair], [axes], analyses = [...],
     [settings.<analysis>], [output] store, [backend] scheduler / chunk_size.
     """
-    from .sweep import sweep
-    from .sweepfile import load
+    from ._sweep.file import load
+    from ._sweep.run import sweep
 
     spec = load(sweep_toml)
     store = store or spec.store
@@ -382,8 +382,8 @@ def sweep_cmd(
 @_friendly
 def plot(store: Path, variables: tuple[str, ...], x_dim: str | None, out_dir: Path | None) -> None:
     """Draw the maps of a finished or partial sweep STORE, one PNG per variable."""
+    from ._sweep.run import open_sweep
     from .plots import sweep_plot
-    from .sweep import open_sweep
 
     ds = open_sweep(store)
     names = list(variables) or list(ds.data_vars)

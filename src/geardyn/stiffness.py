@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _series
+from ._model import series as _series
 from .errors import ConfigError, ParameterError, check_real
 
 __all__ = ["StiffnessModel", "Rectangular", "FourierSeries", "Sampled", "from_dict"]

@@ -1,6 +1,16 @@
-"""geardyn's compiled time-integration engine (private).
+"""The compiled, batched time-integration engine (private).
 
-``_kernels``  numba kernels: right-hand side, RK4 and Dormand-Prince 5(4) drivers, events
-``_pack``     GearPair + model + solver options -> the flat arrays the kernels read
-``_run``      the batch runner behind :func:`geardyn.simulate` and :func:`geardyn.simulate_many`
+=================  ========================================================================
+module             holds
+=================  ========================================================================
+``kernels``        numba kernels: right-hand side, RK4 and Dormand-Prince 5(4), events
+``pack``           GearPair + model + solver options -> the flat arrays the kernels read
+``run``            the batch runner: pack, call the kernel, unpack into trajectories
+``shoot``          periodic orbits by shooting on the one-cycle map (accelerated starts)
+``simulation``     the verbs :func:`simulate` and :func:`simulate_many`
+``trajectory``     the result :class:`Trajectory` and :func:`l_delta`
+=================  ========================================================================
+
+Imports ``_model``, the option modules (``models``, ``solvers``, ``friction``,
+``stiffness``) and the layers below them; never ``_sweep`` or ``plots``.
 """

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..floquet import KIND_NAMES, Zone, ltv_response
-from ..pair import GearPair
+from .._ltv.floquet import KIND_NAMES, Zone, ltv_response
+from .._model.pair import GearPair
 from ..status import Status
 
 #: integer codes for statuses stored in the NetCDF files (numeric variables only)

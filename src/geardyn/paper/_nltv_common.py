@@ -6,12 +6,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._engine.simulation import simulate
+from .._engine.trajectory import Trajectory
+from .._model.pair import GearPair
+from .._model.transmission_error import StaticTE
 from ..friction import Coulomb
-from ..pair import GearPair
-from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
-from ..trajectory import Trajectory
-from ..transmission_error import StaticTE
 from ._ltv_common import STATUS_ATTR, STATUS_CODES
 
 __all__ = [

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..mesh import MeshCycle
-from ..pair import GearPair
+from .._model.mesh import MeshCycle
+from .._model.pair import GearPair
 from ..plots import mesh_plot
 from ._runner import FigureOutput, FigureSpec
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..floquet import floquet_zones
-from ..pair import GearPair
+from .._hb.subharmonic import subharmonic_determinant
+from .._ltv.floquet import floquet_zones
+from .._model.pair import GearPair
 from ..plots import subharmonic_plot
-from ..subharmonic import subharmonic_determinant
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -34,8 +34,8 @@ def _fmt(zones) -> str:
 
 def critical_damping(pair: GearPair, f_centre: float, *, n: int = 801) -> float:
     """Smallest zeta at which the exact zone near ``f_centre`` (Hz) has closed (bisection)."""
-    from .. import _batch
-    from .. import _transfer as tr
+    from .._ltv import batch as _batch
+    from .._ltv import transfer as tr
 
     st = pair.stiffness
     f = np.linspace(0.85 * f_centre, 1.15 * f_centre, n)

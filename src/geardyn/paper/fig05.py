@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..floquet import floquet, ltv_response
-from ..pair import GearPair
+from .._ltv.floquet import floquet, ltv_response
+from .._model.pair import GearPair
 from ..plots import spectrum_grid_plot
 from ._ltv_common import STATUS_ATTR, STATUS_CODES, at
 from ._runner import FigureOutput, FigureSpec

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..floquet import floquet_zones
+from .._hb.hbm import harmonic_balance
+from .._ltv.floquet import floquet_zones
+from .._model.pair import GearPair
+from .._model.transmission_error import StaticTE
 from ..friction import Coulomb
-from ..hbm import harmonic_balance
-from ..pair import GearPair
 from ..plots import new_figure
-from ..transmission_error import StaticTE
 from ._ltv_common import peak
 from ._runner import FigureOutput, FigureSpec
 

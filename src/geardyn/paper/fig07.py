@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .._engine.simulation import simulate
 from ..friction import Coulomb
 from ..plots import new_figure, sliding_velocity_plot
-from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
 from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES, crossings
 from ._runner import FigureOutput, FigureSpec

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .._engine.simulation import simulate
+from .._model.mesh import MeshCycle
 from ..friction import Coulomb, NoFriction
-from ..mesh import MeshCycle
 from ..plots import new_figure, time_plot
-from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
 from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES
 from ._runner import FigureOutput, FigureSpec

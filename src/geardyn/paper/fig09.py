@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .._engine.simulation import simulate
+from .._model.transmission_error import StaticTE
 from ..friction import Coulomb
 from ..plots import new_figure, spectrum_plot, time_plot
-from ..simulation import simulate
 from ..solvers import DoPri5, Record, SteadyState
 from ..stiffness import Rectangular
-from ..transmission_error import StaticTE
 from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES
 from ._runner import FigureOutput, FigureSpec
 

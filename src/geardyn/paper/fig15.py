@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..pair import GearPair
+from .._model.pair import GearPair
+from .._sweep.run import sweep
 from ..plots import new_figure
-from ..sweep import sweep
 from ._maps import STARTS, counts, for_netcdf, time_analyses
 from ._runner import FigureOutput, FigureSpec
 

@@ -16,9 +16,9 @@ from ._figure import figure_axes, new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from ..floquet import FloquetBatch, LTVResponse, PeriodicResponse, Zone
-    from ..hbm import HarmonicBalance
-    from ..subharmonic import SubharmonicDeterminant
+    from .._hb.hbm import HarmonicBalance
+    from .._hb.subharmonic import SubharmonicDeterminant
+    from .._ltv.floquet import FloquetBatch, LTVResponse, PeriodicResponse, Zone
 
 __all__ = [
     "harmonic_balance_plot",

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..mesh import MeshCycle
-from ..pair import GearPair
+from .._model.mesh import MeshCycle
+from .._model.pair import GearPair
 from ._figure import new_figure
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -9,14 +9,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._model.mesh import MeshCycle
+from .._model.pair import GearPair
 from ..errors import ParameterError
 from ..friction import Arctan, Coulomb, FrictionLaw, KelleyLemanski, NoFriction
-from ..mesh import MeshCycle
 from ..models import NLTV, Filter, Ground, Model, Project, butterworth_coefficients
-from ..pair import GearPair
 from ..solvers import RK4, DoPri5, Record, Solver, SteadyState
 from ..stiffness import FourierSeries, Rectangular, Sampled
-from . import _kernels as K
+from . import kernels as K
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
 _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)

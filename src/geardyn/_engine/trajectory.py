@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ParameterError, check_int
-from .mesh import Contact, MeshCycle
-from .models import NLTV, Filter, Ground, Model, Project, make_model
-from .pair import GearPair
-from .solvers import RK4, DoPri5, Solver
-from .spectrum import Spectrum, amplitude_spectrum
-from .status import Status
+from .._model.mesh import Contact, MeshCycle
+from .._model.pair import GearPair
+from .._model.spectrum import Spectrum, amplitude_spectrum
+from ..errors import ParameterError, check_int
+from ..models import NLTV, Filter, Ground, Model, Project, make_model
+from ..solvers import RK4, DoPri5, Solver
+from ..status import Status
 
 __all__ = ["Trajectory", "l_delta"]
 
@@ -450,7 +450,7 @@ def l_delta(ltv: Trajectory | float, nltv: Trajectory | float, *, cycles: int = 
     def p2p(x: Trajectory | float, name: str) -> float:
         if isinstance(x, Trajectory):
             return x.peak_to_peak(cycles)
-        from .errors import check_real
+        from ..errors import check_real
 
         return check_real(f"l_delta({name})", x, lo=0.0, lo_open=True)
 

@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _series
-from .errors import ParameterError, check_int
+from ..errors import ParameterError, check_int
+from . import series as _series
 from .mesh import MeshCycle
 from .pair import GearPair
 

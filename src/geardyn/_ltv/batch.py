@@ -17,13 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _transfer as tr
-from ._ltv_model import RESONANCE_TOL, build_cycle
-from ._periodic import refine_rate_zeros
-from ._solvers import closed_form_fourier
-from .pair import GearPair
-from .status import Status
-from .stiffness import Rectangular
+from .._model.pair import GearPair
+from ..status import Status
+from ..stiffness import Rectangular
+from . import transfer as tr
+from .cycle import RESONANCE_TOL, build_cycle
+from .periodic import refine_rate_zeros
+from .propagators import closed_form_fourier
 
 Array = NDArray[np.float64]
 _TWO_PI = 2.0 * np.pi
@@ -139,7 +139,7 @@ def floquet_arrays(pairs: list[GearPair]):
 
 
 def _no_friction():
-    from .friction import NoFriction
+    from ..friction import NoFriction
 
     return NoFriction()
 

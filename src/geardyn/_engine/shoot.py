@@ -21,13 +21,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._model.pair import GearPair
 from ..models import Model
-from ..pair import GearPair
 from ..solvers import Record, Solver, SteadyState
-from ..trajectory import Trajectory
-from . import _kernels as K
-from ._pack import Batch, pack, with_control
-from ._run import execute
+from . import kernels as K
+from .pack import Batch, pack, with_control
+from .run import execute
+from .trajectory import Trajectory
 
 
 def _one_cycle(

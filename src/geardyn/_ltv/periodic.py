@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _transfer as tr
-from ._ltv_model import LTVCycle
+from . import transfer as tr
+from .cycle import LTVCycle
 
 Array = NDArray[np.float64]
 

@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import analyses as _analyses
-from .errors import ParameterError, check_int, check_memory
+from .. import analyses as _analyses
+from .._model.pair import GearPair
+from ..errors import ParameterError, check_int, check_memory
+from ..status import Status
 from .grid import Grid
-from .pair import GearPair
-from .status import Status
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -201,7 +201,7 @@ class _Layout:
         return _STATUS_NAMES if var.dtype == "status" else var.categories
 
     def spec(self) -> dict[str, Any]:
-        from . import __version__
+        from .. import __version__
 
         return {
             "geardyn_version": __version__,
@@ -509,7 +509,7 @@ def _in_process(layout: _Layout, todo: list[tuple[int, ...]], bar):
         yield b, _encode(layout, res)
     if not queue:
         return
-    from ._engine._run import threadsafe_parallel
+    from .._engine.run import threadsafe_parallel
 
     if not threadsafe_parallel():
         for b0 in queue:

@@ -36,14 +36,14 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _hill
-from ._io import DatasetIO
-from ._validate import check_choice, check_frequencies, check_pair, reject_unknown
-from .errors import ParameterError, check_int, check_memory
-from .fourier import mesh_fourier
-from .mesh import MeshCycle
-from .pair import GearPair
-from .status import Status
+from .._model.fourier import mesh_fourier
+from .._model.io import DatasetIO
+from .._model.mesh import MeshCycle
+from .._model.pair import GearPair
+from .._model.validate import check_choice, check_frequencies, check_pair, reject_unknown
+from ..errors import ParameterError, check_int, check_memory
+from ..status import Status
+from . import hill as _hill
 
 __all__ = ["HarmonicBalance", "harmonic_balance"]
 
@@ -282,7 +282,7 @@ def _friction_series_factory(pair: GearPair, h: int, samples: int | None = None)
             om = wi / zp  # Omega_p for mesh angular frequency w = Z_p Omega_p
             vs = om * u
             if cond is not None:
-                from .friction import ContactConditions
+                from ..friction import ContactConditions
 
                 c_i = ContactConditions(cond.load_per_width, roll_u * om, cond.curvature_sum)
                 mu = law.mu(vs, c_i)

@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _series
-from .errors import ConfigError, ParameterError, check_real
+from ..errors import ConfigError, ParameterError, check_real
+from . import series as _series
 
 __all__ = ["StaticTE"]
 

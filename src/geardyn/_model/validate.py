@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ParameterError, reject_unknown
+from ..errors import ParameterError, reject_unknown
 from .pair import GearPair
 
 

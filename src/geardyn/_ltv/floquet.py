@@ -48,16 +48,16 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _periodic as per
-from . import _solvers
-from . import _transfer as tr
-from ._io import DatasetIO
-from ._ltv_model import LTVCycle, build_cycle
-from ._validate import check_choice, check_pair, reject_unknown
-from .errors import ParameterError, check_int, check_memory, check_real
-from .pair import GearPair
-from .spectrum import Spectrum, amplitude_spectrum
-from .status import Status
+from .._model.io import DatasetIO
+from .._model.pair import GearPair
+from .._model.spectrum import Spectrum, amplitude_spectrum
+from .._model.validate import check_choice, check_pair, reject_unknown
+from ..errors import ParameterError, check_int, check_memory, check_real
+from ..status import Status
+from . import periodic as per
+from . import propagators as _solvers
+from . import transfer as tr
+from .cycle import LTVCycle, build_cycle
 
 __all__ = [
     "FloquetResult",
@@ -382,7 +382,7 @@ def floquet(pair: GearPair, *, method: str = "auto", **unknown: Any) -> FloquetR
     check_pair("floquet", pair)
     cyc, meth = _resolve("floquet", pair, method, forcing=False)
     if meth in ("closed_form", "quadrature"):
-        from . import _ltv_kernel
+        from . import kernel as _ltv_kernel
 
         if _ltv_kernel.applies(cyc):
             return _floquet_from_monodromy(_ltv_kernel.cycle_monodromy(cyc), cyc, meth)
@@ -431,7 +431,7 @@ def periodic_response(
     check_memory("periodic_response(samples)", samples, 64.0 * samples, "fewer samples")
     cyc, meth = _resolve("periodic_response", pair, method)
     if meth == "closed_form":
-        from . import _ltv_kernel
+        from . import kernel as _ltv_kernel
 
         if _ltv_kernel.applies(cyc):
             return _periodic_compiled(cyc, samples, harmonics)
@@ -470,7 +470,7 @@ def _periodic_status(flo: FloquetResult) -> tuple[Status, str]:
 
 def _periodic_compiled(cyc: LTVCycle, samples: int, harmonics: int) -> PeriodicResponse:
     """The closed-form periodic response by the compiled kernel (see geardyn._ltv_kernel)."""
-    from . import _ltv_kernel as kn
+    from . import kernel as kn
 
     wv = per.velocity_scale(cyc)
     info, delta, rate, a_c, b_s = kn.cycle_periodic(
@@ -766,8 +766,8 @@ def floquet_many(pairs: Any, **unknown: Any) -> FloquetBatch:
     -------
     FloquetBatch
     """
-    from . import _batch
-    from ._validate import check_pairs
+    from .._model.validate import check_pairs
+    from . import batch as _batch
 
     reject_unknown("floquet_many", unknown, ())
     pairs = check_pairs("floquet_many", pairs)
@@ -875,8 +875,8 @@ def periodic_many(
     -------
     PeriodicBatch
     """
-    from . import _batch
-    from ._validate import check_pairs
+    from .._model.validate import check_pairs
+    from . import batch as _batch
 
     reject_unknown("periodic_many", unknown, ("harmonics", "chunk"))
     pairs = check_pairs("periodic_many", pairs)
@@ -955,8 +955,8 @@ class Zone:
 
 def _char_poly_scan(pair: GearPair, freqs: NDArray[np.float64]):
     """p(-1) = 1 + tr + det and p(1) = 1 - tr + det of the monodromy at each frequency."""
-    from . import _batch
-    from .stiffness import Rectangular
+    from ..stiffness import Rectangular
+    from . import batch as _batch
 
     st = pair.stiffness
     if type(st) is Rectangular:
@@ -1007,7 +1007,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
     """
     from scipy.optimize import brentq, minimize_scalar
 
-    from ._validate import check_frequencies
+    from .._model.validate import check_frequencies
 
     reject_unknown("floquet_zones", unknown, ("mesh_freq_hz",))
     check_pair("floquet_zones", pair)

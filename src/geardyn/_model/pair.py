@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import friction as _friction
-from . import stiffness as _stiffness
-from .errors import ConfigError, ParameterError, check_int, check_real
-from .friction import Coulomb, FrictionLaw
-from .stiffness import Rectangular, StiffnessModel
+from .. import friction as _friction
+from .. import stiffness as _stiffness
+from ..errors import ConfigError, ParameterError, check_int, check_real
+from ..friction import Coulomb, FrictionLaw
+from ..stiffness import Rectangular, StiffnessModel
 from .transmission_error import StaticTE
 
 __all__ = ["GearPair"]

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .mesh import MeshCycle
-from .pair import GearPair
+from .._model.mesh import MeshCycle
+from .._model.pair import GearPair
 
 Array = NDArray[np.float64]
 _TWO_PI = 2.0 * np.pi

@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from . import analyses as _analyses
-from .errors import ConfigError, ParameterError
-from .pair import GearPair
+from .. import analyses as _analyses
+from .._model.pair import GearPair
+from ..errors import ConfigError, ParameterError
 
 __all__ = ["SweepFile", "load"]
 

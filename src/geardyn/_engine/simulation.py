@@ -9,10 +9,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .errors import ParameterError, check_int, check_memory, check_real, reject_unknown
-from .models import Model, RigidBody, make_model
-from .pair import GearPair
-from .solvers import DoPri5, Record, Solver, SteadyState
+from .._model.pair import GearPair
+from ..errors import ParameterError, check_int, check_memory, check_real, reject_unknown
+from ..models import Model, RigidBody, make_model
+from ..solvers import DoPri5, Record, Solver, SteadyState
 from .trajectory import Trajectory
 
 __all__ = ["simulate", "simulate_many"]
@@ -168,7 +168,7 @@ def simulate_many(
     init = _initial(initial, len(pairs))
     _check_memory(len(pairs), cycles, record)
 
-    from ._engine._run import run
+    from .run import run
 
     return run(
         pairs, mdl, solver, steady_state, record, cycles, init, divergence, event_tol, threads

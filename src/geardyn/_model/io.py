@@ -15,8 +15,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .errors import ParameterError
-from .status import Status
+from ..errors import ParameterError
+from ..status import Status
 
 __all__ = ["DatasetIO"]
 

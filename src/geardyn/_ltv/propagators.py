@@ -34,8 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
-from . import _transfer as tr
-from ._ltv_model import LTVCycle
+from . import transfer as tr
+from .cycle import LTVCycle
 
 Array = NDArray[np.float64]
 Map = tuple[Array, Array, Array, Array, Array, Array]

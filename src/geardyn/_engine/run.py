@@ -9,13 +9,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .._model.pair import GearPair
 from ..models import Model
-from ..pair import GearPair
 from ..solvers import Record, Solver, SteadyState
 from ..status import Status
-from ..trajectory import Trajectory
-from . import _kernels as K
-from ._pack import Batch, pack
+from . import kernels as K
+from .pack import Batch, pack
+from .trajectory import Trajectory
 
 _STATUS = {
     K.ST_OK: Status.OK,

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ParameterError
-from .pair import GearPair
+from .._model.pair import GearPair
+from ..errors import ParameterError
 
 __all__ = ["Axis", "Grid"]
 

@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._ltv_model import LTVCycle
+from .cycle import LTVCycle
 
 _TWO_PI = 2.0 * math.pi
 #: the limits of geardyn._periodic.COND_LIMIT and geardyn._transfer.singular_cycle, written

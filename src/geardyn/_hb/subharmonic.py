@@ -32,11 +32,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _hill
-from ._validate import check_choice, check_frequencies, check_pair, reject_unknown
-from .errors import ParameterError, check_int
-from .fourier import mesh_fourier
-from .pair import GearPair
+from .._model.fourier import mesh_fourier
+from .._model.pair import GearPair
+from .._model.validate import check_choice, check_frequencies, check_pair, reject_unknown
+from ..errors import ParameterError, check_int
+from . import hill as _hill
 
 __all__ = ["SubharmonicDeterminant", "subharmonic_determinant"]
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .friction import ContactConditions
+from ..friction import ContactConditions
 from .pair import GearPair
 
 __all__ = ["MeshCycle", "Contact", "mesh_cycle"]

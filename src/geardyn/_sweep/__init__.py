@@ -1,0 +1,13 @@
+"""Parameter sweeps: grids, execution in process or on Dask, Zarr stores (private).
+
+=================  ========================================================================
+module             holds
+=================  ========================================================================
+``grid``           :class:`Grid`, named axes over the fields of a :class:`GearPair`
+``run``            :func:`sweep` and :func:`open_sweep`: blocks, stores, resume, Dask
+``file``           sweep descriptions in TOML (``geardyn sweep sweep.toml``)
+=================  ========================================================================
+
+Imports :mod:`geardyn.analyses` and every layer below it; never ``plots``, ``paper`` or
+``cli``.
+"""
