@@ -4,7 +4,7 @@ Run:  .venv/bin/python benchmarks/bench_ltv.py [--quick] [--single]
 
 Prints, each with a baseline timed in the same process:
   1. periodic_response + floquet for one pair (target < 1 ms), warm (median of interleaved
-     rounds), by the compiled kernels (geardyn._ltv_kernel)
+     rounds), by the compiled kernels (geardyn._ltv.kernel)
      baseline: the numpy segment solvers (the path before the kernels, still the general
      one); the compile / first-call time in fresh processes; and the same exact solution by
      scipy.linalg.expm of the augmented system (harmonics by FFT of 4096 exact samples), and

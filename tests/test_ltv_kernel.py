@@ -1,4 +1,4 @@
-"""The compiled single-pair LTV path (geardyn._ltv_kernel) against the numpy path and the
+"""The compiled single-pair LTV path (geardyn._ltv.kernel) against the numpy path and the
 augmented matrix exponential.
 
 ``periodic_response`` and ``floquet`` use the numba kernels for a piecewise-constant

@@ -16,8 +16,6 @@ Time integration (LTV and NLTV models, compiled batched engine)
     :mod:`geardyn.models`, :mod:`geardyn.solvers`
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from . import analyses, friction, models, plots, solvers, stiffness
 from ._engine.simulation import simulate, simulate_many
 from ._engine.trajectory import Trajectory, l_delta
@@ -42,14 +40,11 @@ from ._model.mesh import MeshCycle, mesh_cycle
 from ._model.pair import GearPair
 from ._model.spectrum import Spectrum
 from ._model.transmission_error import StaticTE
+from ._sweep.file import SweepFile
 from ._sweep.run import open_sweep, sweep
+from ._version import __version__
 from .errors import ConfigError, GeardynError, ParameterError
 from .status import Status
-
-try:
-    __version__ = version("geardyn")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
 
 __all__ = [
     "GearPair",
@@ -60,6 +55,7 @@ __all__ = [
     "mesh_fourier",
     "sweep",
     "open_sweep",
+    "SweepFile",
     "analyses",
     "Status",
     "floquet",

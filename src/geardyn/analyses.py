@@ -230,7 +230,7 @@ class _TimeIntegration(Analysis):
         exact LTV monodromy), keep it only if the orbit's own multipliers (finite
         differences) show it stable, and run the steady-state integration from there
         (needs ``steady_state``; NLTV with ``rigid_body="project"`` only). See
-        ``geardyn._engine._shoot``.
+        ``geardyn._engine.shoot``.
     """
 
     cycles: int = 300

@@ -36,7 +36,7 @@ def main() -> None:
 
 
 def _load_pair(path: Path | None, table: str | None):
-    from ._model.pair import GearPair
+    from . import GearPair
 
     if path is None:
         return GearPair.vaishya_singh_2001()
@@ -68,8 +68,7 @@ def mesh(
     "vaishya_singh_2001"` starts from the paper's baseline). Without it, the
     baseline is analysed.
     """
-    from ._model.fourier import mesh_fourier
-    from ._model.mesh import MeshCycle
+    from . import MeshCycle, mesh_fourier
 
     pair = _load_pair(pair_toml, table)
     cyc = MeshCycle(pair)
@@ -161,7 +160,7 @@ def ltv(
 
     Writes periodic_response.nc (PeriodicResponse.to_dataset) and periodic_response.png.
     """
-    from ._ltv.floquet import periodic_response
+    from . import periodic_response
     from .plots import periodic_response_plot
 
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
@@ -229,7 +228,7 @@ def simulate(
     Writes trajectory.nc (Trajectory.to_dataset; reload with
     geardyn.Trajectory.from_dataset) and trajectory.png (delta(t) and its spectrum).
     """
-    from ._engine.simulation import simulate as _simulate
+    from . import simulate as _simulate
     from .plots import new_figure, spectrum_plot, time_plot
     from .solvers import RK4, DoPri5, Record
 
@@ -336,13 +335,12 @@ def sweep_cmd(
 ) -> None:
     """Run the parameter sweep described in SWEEP_TOML (resumes an interrupted store).
 
-    See `geardyn.sweepfile` for the format: [pair], [axes], analyses = [...],
+    See docs/sweeps.md for the format: [pair], [axes], analyses = [...],
     [settings.<analysis>], [output] store, [backend] scheduler / chunk_size.
     """
-    from ._sweep.file import load
-    from ._sweep.run import sweep
+    from . import SweepFile, sweep
 
-    spec = load(sweep_toml)
+    spec = SweepFile.from_toml(sweep_toml)
     store = store or spec.store
     if scheduler is not None and scheduler.isdigit():
         scheduler = int(scheduler)
@@ -382,7 +380,7 @@ def sweep_cmd(
 @_friendly
 def plot(store: Path, variables: tuple[str, ...], x_dim: str | None, out_dir: Path | None) -> None:
     """Draw the maps of a finished or partial sweep STORE, one PNG per variable."""
-    from ._sweep.run import open_sweep
+    from . import open_sweep
     from .plots import sweep_plot
 
     ds = open_sweep(store)

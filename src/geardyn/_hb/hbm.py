@@ -9,7 +9,7 @@ the linear system (paper eq. 16 for H = P = 3)
 
 ``r = (a_0, a_1..a_H, b_1..b_H)``, with ``A_K``, ``A_C`` the Galerkin matrices of
 multiplication by k and of ``c d/dt`` and ``A_M = m_e d^2/dtheta^2`` (see
-:mod:`geardyn._hill`). The Fourier coefficients of k, c (zeta-based), eps (phase-based)
+:mod:`geardyn._hb.hill`). The Fourier coefficients of k, c (zeta-based), eps (phase-based)
 and of a piecewise-constant friction law (Coulomb, none) do not depend on the speed,
 so they are computed once and every frequency costs one small dense solve (batched).
 A friction law whose mu depends on |V_s| (arctan, Kelley-Lemanski) gives a friction

@@ -8,7 +8,7 @@ the mesh period made of half-order harmonics only,
 so the homogeneous balance ``K_u(w) (c, d) = 0`` (eq. 19) has a non-trivial solution:
 ``det K_u(w) = 0``. The paper keeps n = 2 terms (0.5 w and 1.5 w) and the parameter
 series to 3 harmonics (eq. 20); geardyn builds ``K_u`` for any number of terms from the
-same Galerkin machinery as the harmonic balance (:mod:`geardyn._hill`, complex
+same Galerkin machinery as the harmonic balance (:mod:`geardyn._hb.hill`, complex
 exponentials with half-integer orders; P defaults to ``2 n - 1``, the full coupling).
 
 ``form="printed"`` evaluates eq. (20) exactly as printed in the paper (n = 2, P = 3).

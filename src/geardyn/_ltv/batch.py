@@ -22,8 +22,8 @@ from ..status import Status
 from ..stiffness import Rectangular
 from . import transfer as tr
 from .cycle import RESONANCE_TOL, build_cycle
-from .periodic import refine_rate_zeros
-from .propagators import closed_form_fourier
+from .periodic import cycle_monodromy, refine_rate_zeros
+from .propagators import auto_method, closed_form_fourier
 
 Array = NDArray[np.float64]
 _TWO_PI = 2.0 * np.pi
@@ -128,12 +128,9 @@ def floquet_arrays(pairs: list[GearPair]):
             mm = _pc_monodromy(sd, tc[idx])
             m[:, idx] = np.array(mm)
         else:
-            from .floquet import floquet
-
             for i in idxs:
-                r = floquet(pairs[i])
-                mono = r.monodromy
-                m[:, i] = (mono[0, 0], mono[0, 1] / tc[i], mono[1, 0] * tc[i], mono[1, 1])
+                cyc = build_cycle(pairs[i], forcing=False)
+                m[:, i] = cycle_monodromy(cyc, auto_method(cyc))
     lam1, lam2, rho, code = tr.classify(*m)
     return (*m, lam1, lam2, rho, code, tc)
 

@@ -13,8 +13,9 @@ constant-coefficient oscillator, so its solution is known exactly on each segmen
     particular solution of the segment's forcing (mean load, friction term linear in
     time for Coulomb or no friction, static-TE harmonics). Exact up to rounding.
     :func:`periodic_response` and :func:`floquet` evaluate it with two compiled (numba)
-    kernels, :mod:`geardyn._ltv_kernel`; the numpy solvers (``_periodic_numpy``,
-    ``_floquet_numpy``) give the same numbers to rounding and serve every other case.
+    kernels, :mod:`geardyn._ltv.kernel`; the numpy solvers (``_periodic_numpy``,
+    :func:`geardyn._ltv.periodic.cycle_monodromy`) give the same numbers to rounding and
+    serve every other case.
 ``"expm"``
     The same, as a matrix exponential of the augmented state ``(delta, delta', 1, t,
     cos j w t, sin j w t)`` by :func:`scipy.linalg.expm` (geardyn's DESIGN section 3).
@@ -34,7 +35,7 @@ The monodromy matrix ``M`` (one mesh cycle) gives the Floquet multipliers; the
 periodic state is ``x0 = (I - M)^{-1} g`` with ``g`` the forced part of the cycle map.
 
 Public verbs: :func:`floquet`, :func:`periodic_response`, :func:`ltv_response`, and
-the batched :func:`floquet_many`, :func:`periodic_many` (see :mod:`geardyn._batch`),
+the batched :func:`floquet_many`, :func:`periodic_many` (see :mod:`geardyn._ltv.batch`),
 :func:`floquet_zones`.
 """
 
@@ -381,19 +382,12 @@ def floquet(pair: GearPair, *, method: str = "auto", **unknown: Any) -> FloquetR
     reject_unknown("floquet", unknown, ("method",))
     check_pair("floquet", pair)
     cyc, meth = _resolve("floquet", pair, method, forcing=False)
-    if meth in ("closed_form", "quadrature"):
-        from . import kernel as _ltv_kernel
-
-        if _ltv_kernel.applies(cyc):
-            return _floquet_from_monodromy(_ltv_kernel.cycle_monodromy(cyc), cyc, meth)
-    return _floquet_numpy(cyc, meth)
+    return _floquet_from_monodromy(per.cycle_monodromy(cyc, meth), cyc, meth)
 
 
 def _floquet_numpy(cyc: LTVCycle, meth: str) -> FloquetResult:
-    """Floquet analysis by the numpy segment solvers (every method; the general path)."""
-    solver = _solvers.make_solver(cyc, meth, homogeneous=True)
-    chain = per.Chain.build(cyc, solver)
-    return _floquet_from_monodromy(chain.monodromy, cyc, meth)
+    """Floquet analysis by the numpy segment solvers only (the reference path of the tests)."""
+    return _floquet_from_monodromy(per.cycle_monodromy(cyc, meth, compiled=False), cyc, meth)
 
 
 def periodic_response(
@@ -469,7 +463,7 @@ def _periodic_status(flo: FloquetResult) -> tuple[Status, str]:
 
 
 def _periodic_compiled(cyc: LTVCycle, samples: int, harmonics: int) -> PeriodicResponse:
-    """The closed-form periodic response by the compiled kernel (see geardyn._ltv_kernel)."""
+    """The closed-form periodic response by the compiled kernel (see geardyn._ltv.kernel)."""
     from . import kernel as kn
 
     wv = per.velocity_scale(cyc)

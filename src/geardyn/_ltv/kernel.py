@@ -2,7 +2,7 @@
 
 For the common case -- a piecewise-constant stiffness (under-damped on every segment), a
 friction term linear in the phase on every segment (Coulomb or no friction) and a static
-TE given by a Fourier series -- the closed-form solution of :mod:`geardyn._solvers`
+TE given by a Fourier series -- the closed-form solution of :mod:`geardyn._ltv.propagators`
 (class ``ClosedForm``) is evaluated here in two compiled kernels instead of a few dozen
 small numpy calls:
 
@@ -12,10 +12,10 @@ small numpy calls:
     Everything :func:`geardyn.periodic_response` needs in one call: the particular
     solution of every segment, the cycle map ``x(1) = M x(0) + g``, the periodic state
     ``(I - M) x0 = g`` (balanced coordinates, the same singularity and condition-number
-    tests as :func:`geardyn._periodic.periodic_state`), the state on the uniform sample
+    tests as :func:`geardyn._ltv.periodic.periodic_state`), the state on the uniform sample
     grid plus the segment edges, the exact extrema (safeguarded Newton steps on
-    ``delta' = 0``, as :func:`geardyn._periodic.extrema`) and the exact Fourier integrals
-    of the segment-wise solution (as :func:`geardyn._solvers.closed_form_fourier`).
+    ``delta' = 0``, as :func:`geardyn._ltv.periodic.extrema`) and the exact Fourier integrals
+    of the segment-wise solution (as :func:`geardyn._ltv.propagators.closed_form_fourier`).
 
 The formulas are those of the numpy path, term by term, so the two agree to rounding
 (tests: ``tests/test_ltv_kernel.py``). The numpy path stays the general one (other
@@ -38,7 +38,7 @@ from numba import njit
 from .cycle import LTVCycle
 
 _TWO_PI = 2.0 * math.pi
-#: the limits of geardyn._periodic.COND_LIMIT and geardyn._transfer.singular_cycle, written
+#: the limits of geardyn._ltv.periodic.COND_LIMIT and geardyn._ltv.transfer.singular_cycle, written
 #: here because numba freezes globals into the cached code (the cache follows this file only)
 _COND_LIMIT = 1e12
 _SINGULAR_TOL = 1e-12
@@ -136,7 +136,7 @@ def _lin_weight(x, y):
 @njit(**_JIT)
 def _fourier(edges, a, b, u, q0, q1, gr, gi, nh):
     """Exact Fourier integrals of the segment-wise solution, term by term as
-    ``geardyn._solvers.closed_form_fourier``: ``(cos, sin)`` of harmonics 0..nh.
+    ``geardyn._ltv.propagators.closed_form_fourier``: ``(cos, sin)`` of harmonics 0..nh.
 
     On segment k: ``delta = Re[alpha e^{lambda theta}] + q0 + q1 theta + Re sum_j G_j
     e^{2 pi i j tau}``, ``lambda = -sigma + i omega``, ``alpha = u1 - i (sigma u1 + u2) /

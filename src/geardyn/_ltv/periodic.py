@@ -1,6 +1,6 @@
 """Drivers that chain segment maps over the mesh cycle (private).
 
-A solver (see :mod:`geardyn._solvers`) maps the state at a segment start to any phase
+A solver (see :mod:`geardyn._ltv.propagators`) maps the state at a segment start to any phase
 inside the segment. Chaining the segments gives the cumulative maps ``C_k`` from
 ``tau = 0`` to each segment start, the monodromy matrix ``M`` and the forced part ``g``
 of the cycle map ``x(1) = M x(0) + g``; the periodic state solves ``(I - M) x0 = g``.
@@ -103,7 +103,7 @@ def periodic_state(chain: Chain) -> tuple[tuple[float, float] | None, float]:
 
     The 2x2 system is solved in balanced coordinates ``(delta, delta'/w)``; it counts as
     singular if ``det(I - M)`` vanishes to 1e-12 relative (see
-    :func:`geardyn._transfer.singular_cycle`) or its condition number exceeds COND_LIMIT.
+    :func:`geardyn._ltv.transfer.singular_cycle`) or its condition number exceeds COND_LIMIT.
     """
     m11, m12, m21, m22 = chain.monodromy
     g1, g2 = chain.forced
@@ -199,3 +199,19 @@ def oscillation_count(cyc: LTVCycle) -> float:
     else:
         bmax = cyc.pair.stiffness.bounds(cyc.pair.contact_ratio)[1] * cyc.tc**2 / cyc.m
     return max(math.sqrt(bmax) / (2.0 * math.pi), float(cyc.eps_a.size), 1.0)
+
+
+def cycle_monodromy(
+    cyc: LTVCycle, method: str, *, compiled: bool = True
+) -> tuple[float, float, float, float]:
+    """Monodromy ``M`` of one cycle in phase units, by ``method`` (a resolved method name of
+    :mod:`geardyn._ltv.propagators`): the compiled single-pair kernel where it applies
+    (unless ``compiled`` is False), else the chained numpy segment solvers."""
+    if compiled and method in ("closed_form", "quadrature"):
+        from . import kernel
+
+        if kernel.applies(cyc):
+            return kernel.cycle_monodromy(cyc)
+    from . import propagators
+
+    return Chain.build(cyc, propagators.make_solver(cyc, method, homogeneous=True)).monodromy

@@ -3,7 +3,7 @@
 Every solver gives, for a segment ``k`` and phases ``tau`` inside it, the affine map
 ``x(tau) = P x(tau_k) + g`` from the state at the segment start ``tau_k`` (state
 ``x = (delta, d delta/d tau)``, metres). A map is a 6-tuple ``(p11, p12, p21, p22,
-g1, g2)`` of arrays. The drivers in :mod:`geardyn._periodic` chain them.
+g1, g2)`` of arrays. The drivers in :mod:`geardyn._ltv.periodic` chain them.
 
 :class:`ClosedForm`
     Piecewise-constant stiffness and friction linear in time on each segment:

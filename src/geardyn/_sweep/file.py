@@ -54,6 +54,11 @@ class SweepFile:
     chunk_size: int = 256
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def from_toml(cls, path: str | Path) -> SweepFile:
+        """Read a sweep description (the format of this module's docstring)."""
+        return load(path)
+
 
 def _axis(where: str, spec: Any) -> np.ndarray:
     if isinstance(spec, list):

@@ -201,7 +201,7 @@ class _Layout:
         return _STATUS_NAMES if var.dtype == "status" else var.categories
 
     def spec(self) -> dict[str, Any]:
-        from .. import __version__
+        from .._version import __version__
 
         return {
             "geardyn_version": __version__,

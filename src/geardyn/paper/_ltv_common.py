@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._ltv.floquet import KIND_NAMES, Zone, ltv_response
-from .._model.pair import GearPair
+from .. import GearPair, Zone, ltv_response
+from ..analyses import KINDS as KIND_NAMES
 from ..status import Status
 
 #: integer codes for statuses stored in the NetCDF files (numeric variables only)

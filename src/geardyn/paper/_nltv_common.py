@@ -6,10 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._engine.simulation import simulate
-from .._engine.trajectory import Trajectory
-from .._model.pair import GearPair
-from .._model.transmission_error import StaticTE
+from .. import GearPair, StaticTE, Trajectory, simulate
 from ..friction import Coulomb
 from ..solvers import DoPri5, Record, SteadyState
 from ._ltv_common import STATUS_ATTR, STATUS_CODES

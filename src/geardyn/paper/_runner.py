@@ -110,8 +110,7 @@ def run_figure(number: int, out_dir: str | Path, *, quick: bool = False) -> dict
 
 def run_table2(out_dir: str | Path) -> dict[str, Path]:
     """Write the baseline's Fourier coefficients (the paper's Table 2) as text and CSV."""
-    from .._model.fourier import mesh_fourier
-    from .._model.pair import GearPair
+    from .. import GearPair, mesh_fourier
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -149,8 +148,7 @@ _TABLE2_PRINTED = {
 def _table2_html() -> str:
     import html
 
-    from .._model.fourier import mesh_fourier
-    from .._model.pair import GearPair
+    from .. import GearPair, mesh_fourier
 
     mf = mesh_fourier(GearPair.vaishya_singh_2001(), harmonics=3)
     cols = [(mf.stiffness, 1e-6), (mf.damping, 1.0), (mf.static_te, 1e6), (mf.friction, 1.0)]

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._model.mesh import MeshCycle
-from .._model.pair import GearPair
+from .. import GearPair, MeshCycle
 from ..plots import mesh_plot
 from ._runner import FigureOutput, FigureSpec
 

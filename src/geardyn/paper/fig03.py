@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._hb.hbm import harmonic_balance
-from .._ltv.floquet import floquet_zones, periodic_many
-from .._model.pair import GearPair
+from .. import GearPair, floquet_zones, harmonic_balance, periodic_many
 from ..plots import harmonic_balance_plot
 from ._ltv_common import (
     STATUS_ATTR,
@@ -35,7 +33,7 @@ F_LO, F_HI = 500.0, 12000.0
 
 def _integrated_points(pair, f_pts):
     """Harmonic amplitudes 0-3 of delta at steady state by time integration (the engine)."""
-    from .._engine.simulation import simulate_many
+    from .. import simulate_many
     from ..solvers import DoPri5, Record, SteadyState
 
     runs = simulate_many(

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._hb.subharmonic import subharmonic_determinant
-from .._ltv.floquet import floquet_zones
-from .._model.pair import GearPair
+from .. import GearPair, floquet_many, floquet_zones, subharmonic_determinant
 from ..plots import subharmonic_plot
 from ._runner import FigureOutput, FigureSpec
 
@@ -34,19 +32,12 @@ def _fmt(zones) -> str:
 
 def critical_damping(pair: GearPair, f_centre: float, *, n: int = 801) -> float:
     """Smallest zeta at which the exact zone near ``f_centre`` (Hz) has closed (bisection)."""
-    from .._ltv import batch as _batch
-    from .._ltv import transfer as tr
-
-    st = pair.stiffness
     f = np.linspace(0.85 * f_centre, 1.15 * f_centre, n)
-    one = np.ones(n)
+    speeds = 60.0 * f / pair.teeth_pinion
 
     def rho_max(z):
-        m = _batch.rect_monodromy(
-            pair.contact_ratio * one, st.k_max * one, st.k_max / st.k_ratio * one, z * one,
-            pair.equivalent_mass * one, 1.0 / f,
-        )  # fmt: skip
-        return float(np.max(tr.classify(*m)[2]))
+        pairs = [pair.replace(damping_ratio=z, speed_rpm=s) for s in speeds]
+        return float(np.max(floquet_many(pairs).spectral_radius))
 
     lo, hi = 0.0, 0.5
     for _ in range(50):

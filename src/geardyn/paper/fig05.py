@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._ltv.floquet import floquet, ltv_response
-from .._model.pair import GearPair
+from .. import GearPair, floquet, ltv_response
 from ..plots import spectrum_grid_plot
 from ._ltv_common import STATUS_ATTR, STATUS_CODES, at
 from ._runner import FigureOutput, FigureSpec

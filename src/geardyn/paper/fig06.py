@@ -5,10 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._hb.hbm import harmonic_balance
-from .._ltv.floquet import floquet_zones
-from .._model.pair import GearPair
-from .._model.transmission_error import StaticTE
+from .. import GearPair, StaticTE, floquet_zones, harmonic_balance
 from ..friction import Coulomb
 from ..plots import new_figure
 from ._ltv_common import peak

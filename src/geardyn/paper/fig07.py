@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._engine.simulation import simulate
+from .. import simulate
 from ..friction import Coulomb
 from ..plots import new_figure, sliding_velocity_plot
 from ..solvers import DoPri5, Record, SteadyState

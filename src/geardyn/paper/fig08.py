@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._engine.simulation import simulate
-from .._model.mesh import MeshCycle
+from .. import MeshCycle, simulate
 from ..friction import Coulomb, NoFriction
 from ..plots import new_figure, time_plot
 from ..solvers import DoPri5, Record, SteadyState

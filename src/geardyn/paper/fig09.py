@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._engine.simulation import simulate
-from .._model.transmission_error import StaticTE
+from .. import StaticTE, simulate
 from ..friction import Coulomb
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..solvers import DoPri5, Record, SteadyState

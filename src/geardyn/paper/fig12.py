@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._engine.simulation import simulate
+from .. import simulate
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..solvers import DoPri5, Record, SteadyState
 from ._nltv_common import fig11_pair, fig11_runs, trajectory_vars

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._ltv.floquet import floquet
+from .. import floquet
 from ..plots import new_figure, spectrum_plot, time_plot
 from ._nltv_common import GAMMA_13, fig13_pair, fig13_runs, line_ratios, trajectory_vars
 from ._runner import FigureOutput, FigureSpec

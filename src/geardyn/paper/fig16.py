@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._model.pair import GearPair
-from .._sweep.run import sweep
+from .. import GearPair, sweep
 from ..plots import new_figure
 from ._maps import STARTS, counts, for_netcdf, time_analyses
 from ._runner import FigureOutput, FigureSpec

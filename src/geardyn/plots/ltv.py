@@ -16,9 +16,14 @@ from ._figure import figure_axes, new_figure
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .._hb.hbm import HarmonicBalance
-    from .._hb.subharmonic import SubharmonicDeterminant
-    from .._ltv.floquet import FloquetBatch, LTVResponse, PeriodicResponse, Zone
+    from .. import (
+        FloquetBatch,
+        HarmonicBalance,
+        LTVResponse,
+        PeriodicResponse,
+        SubharmonicDeterminant,
+        Zone,
+    )
 
 __all__ = [
     "harmonic_balance_plot",

@@ -9,12 +9,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._model.mesh import MeshCycle
-from .._model.pair import GearPair
 from ._figure import new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
+
+    from .. import GearPair
 
 __all__ = ["mesh_plot"]
 
@@ -31,6 +31,8 @@ def mesh_plot(pair: GearPair, *, samples: int = 2001) -> Figure:
     friction coefficient mu_i, (d) friction torque on the pinion mu_i N_i xi_p,i, for
     both tracked tooth pairs, against time in ms. Breakpoints t_a, t_b are marked.
     """
+    from .. import MeshCycle
+
     cyc = MeshCycle(pair)
     t = np.linspace(0.0, cyc.t_c, samples)
     # evaluate just inside each side of the breakpoints so that jumps are vertical

@@ -18,7 +18,7 @@ from ._figure import figure_axes, finish_axes
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .._engine.trajectory import Trajectory
+    from .. import Trajectory
 
 __all__ = ["time_plot", "spectrum_plot", "sliding_velocity_plot"]
 
@@ -39,7 +39,7 @@ _PAIR_STYLE = (
 
 
 def _as_list(trajectories) -> list[Trajectory]:
-    from .._engine.trajectory import Trajectory
+    from .. import Trajectory
 
     if isinstance(trajectories, Trajectory):
         return [trajectories]
@@ -196,7 +196,7 @@ def sliding_velocity_plot(
     time_unit : {"ms", "s"}
     axes, title : optional
     """
-    from .._engine.trajectory import Trajectory
+    from .. import Trajectory
 
     if not isinstance(trajectory, Trajectory):
         raise ParameterError("trajectory", trajectory, "a geardyn.Trajectory")
