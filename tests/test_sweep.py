@@ -16,7 +16,7 @@ import geardyn
 from geardyn._sweep.run import open_sweep, sweep
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _sweep_helpers import SlowMesh  # noqa: E402
+from _sweep_helpers import Fragile, SlowMesh  # noqa: E402
 
 AXES = {"contact_ratio": np.linspace(1.1, 1.9, 7), "speed_rpm": np.array([500.0, 2e3, 8e3])}
 
@@ -221,3 +221,22 @@ def test_back_to_back_sweeps_of_one_grid_on_a_fresh_cluster(baseline):
         ]
     for ds in runs[1:]:
         xr.testing.assert_identical(runs[0].drop_attrs(), ds.drop_attrs())
+
+
+@pytest.mark.parametrize("use_store", [False, True])
+def test_failed_points_record_their_block_message(baseline, tmp_path, use_store):
+    """A point whose analysis raises is "failed", and the block's first message says why;
+    blocks without a failure record nothing (in memory and in a store, after reopening)."""
+    store = tmp_path / "f.zarr" if use_store else None
+    ds = sweep(baseline, [Fragile(max_rpm=5000.0)], store=store, chunk_size=3, progress=False,
+               **AXES)  # fmt: skip
+    if use_store:
+        ds = open_sweep(store)
+    fast = ds.speed_rpm > 5000.0
+    assert (ds.status_fragile.where(fast, "x") != "ok").all()
+    assert (ds.status.where(fast, "failed") == "failed").all()
+    assert (ds.status.where(~fast, "ok") == "ok").all()
+    failures = __import__("json").loads(ds.attrs["block_failures"])
+    # blocks of 3 points span the speed axis: every block row holds one 8000 rpm point
+    assert len(failures) == 7
+    assert all(m == "fragile: FloatingPointError: breakdown" for m in failures.values())

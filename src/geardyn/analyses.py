@@ -15,14 +15,16 @@ from __future__ import annotations
 import abc
 import dataclasses
 import functools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ._model.pair import GearPair
-from .errors import ParameterError
+from .errors import ParameterError, check_int
+from .models import Model, Project, RigidBody, make_model, make_rigid_body
+from .solvers import DoPri5, Record, Solver, SteadyState, build_options, make_solver, options_dict
 
 __all__ = [
     "Analysis",
@@ -32,6 +34,10 @@ __all__ = [
     "Harmonics",
     "LTV",
     "NLTV",
+    "Derived",
+    "LDelta",
+    "DERIVED",
+    "derived_for",
     "by_name",
     "register",
 ]
@@ -74,8 +80,9 @@ class Analysis(abc.ABC):
     Contract: :meth:`compute` takes a sequence of pairs and returns, for every name
     of :meth:`variables`, an array of shape ``(len(pairs),) + extra`` (status and code
     variables as arrays of strings). It must not raise for a numerically failing
-    point: report that point's status instead. Results must not depend on how the
-    pairs are batched.
+    point: report that point's status instead (optionally with a per-point message under
+    the key :data:`MESSAGE`, which a sweep records for failed points). Results must not
+    depend on how the pairs are batched.
     """
 
     name: ClassVar[str]
@@ -171,8 +178,6 @@ class Harmonics(Analysis):
     name: ClassVar[str] = "harmonics"
 
     def __post_init__(self) -> None:
-        from .errors import check_int
-
         object.__setattr__(
             self, "harmonics", check_int("Harmonics.harmonics", self.harmonics, lo=1)
         )
@@ -198,6 +203,10 @@ class Harmonics(Analysis):
         }
 
 
+def _default_steady() -> SteadyState:
+    return SteadyState(rtol=1e-6, max_period=2)
+
+
 @dataclass(frozen=True)
 class _TimeIntegration(Analysis):
     """Peak-to-peak DTE by time integration on the compiled engine.
@@ -206,18 +215,19 @@ class _TimeIntegration(Analysis):
     ----------
     cycles : int
         Mesh-cycle budget per point (default 300).
-    steady_state : bool
-        Stop a point once its response repeats with the mesh period or twice the mesh
-        period (a sub-harmonic steady state), to ``steady_rtol`` (default True).
-    steady_rtol : float
-        Relative tolerance of the steady-state test.
+    solver : geardyn.solvers.Solver, str or mapping
+        Integration scheme, the same object :func:`geardyn.simulate` takes (default
+        ``DoPri5(rtol=1e-6)``). A name (``"dopri5"``, ``"rk4"``) gives that solver with
+        its default options; a mapping ``{"name": ..., **options}`` (as in a sweep file)
+        gives it with those options.
+    steady_state : geardyn.solvers.SteadyState, bool, mapping or None
+        Stop a point once its response repeats (default
+        ``SteadyState(rtol=1e-6, max_period=2)``: a sub-harmonic steady state of period 2
+        counts too). ``True`` is that default, ``False``/``None`` runs the whole budget, a
+        mapping gives the options of :class:`~geardyn.solvers.SteadyState`.
     p2p_cycles : int
         Peak-to-peak over this many final cycles (default 2: a period-doubled response
         counts fully).
-    solver : {"dopri5", "rk4"}
-        Integration scheme (see :mod:`geardyn.solvers`).
-    rtol : float
-        Relative tolerance of ``"dopri5"``.
     initial : {"static", "periodic", "shooting"}
         ``"static"`` (default, as the paper): start at rest at the static deflection.
         ``"periodic"``: start where the exact LTV periodic solution is Floquet-stable at
@@ -229,43 +239,35 @@ class _TimeIntegration(Analysis):
         periodic orbit by a chord-Newton iteration on the one-cycle map (Jacobian: the
         exact LTV monodromy), keep it only if the orbit's own multipliers (finite
         differences) show it stable, and run the steady-state integration from there
-        (needs ``steady_state``; NLTV with ``rigid_body="project"`` only). See
-        ``geardyn._engine.shoot``.
+        (needs ``steady_state``; NLTV with the ``Project`` rigid-body treatment only).
     """
 
     cycles: int = 300
-    steady_state: bool = True
-    steady_rtol: float = 1e-6
+    solver: Solver = DoPri5(rtol=1e-6)
+    steady_state: SteadyState | None = dataclasses.field(default_factory=_default_steady)
     p2p_cycles: int = 2
-    solver: str = "dopri5"
-    rtol: float = 1e-6
     initial: str = "static"
     model: ClassVar[str]
 
     def __post_init__(self) -> None:
-        from .errors import check_int, check_real
-
         n = type(self).__name__
         object.__setattr__(self, "cycles", check_int(f"{n}.cycles", self.cycles, lo=1))
         object.__setattr__(self, "p2p_cycles", check_int(f"{n}.p2p_cycles", self.p2p_cycles, lo=1))
-        object.__setattr__(
-            self,
-            "steady_rtol",
-            check_real(
-                f"{n}.steady_rtol", self.steady_rtol, lo=0, hi=1, lo_open=True, hi_open=True
-            ),
-        )
-        object.__setattr__(self, "rtol", check_real(f"{n}.rtol", self.rtol, lo=1e-14, hi=0.1))
-        if self.solver not in ("dopri5", "rk4"):
-            raise ParameterError(f"{n}.solver", self.solver, "'dopri5' or 'rk4'")
-        if not isinstance(self.steady_state, bool):
-            raise ParameterError(f"{n}.steady_state", self.steady_state, "true or false")
-        if self.initial not in ("static", "periodic", "shooting"):
-            raise ParameterError(f"{n}.initial", self.initial, "'static', 'periodic' or 'shooting'")
-        if self.initial == "shooting" and not self.steady_state:
+        object.__setattr__(self, "solver", make_solver(self.solver, field=f"{n}.solver"))
+        object.__setattr__(self, "steady_state", _steady(self.steady_state, f"{n}.steady_state"))
+        if self.initial not in INITIAL_STARTS:
+            raise ParameterError(f"{n}.initial", self.initial, _names(INITIAL_STARTS))
+        if self.initial == "shooting" and self.steady_state is None:
             raise ParameterError(
                 f"{n}.initial", self.initial, "'static' or 'periodic' without steady_state"
             )
+
+    def settings(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"analysis": self.name}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = options_dict(v) if dataclasses.is_dataclass(v) else v
+        return out
 
     def _suffix(self) -> str:
         return self.name
@@ -278,21 +280,8 @@ class _TimeIntegration(Analysis):
             f"status_{sfx}": Variable(dtype="status", description=f"{sfx.upper()} run status"),
         }
 
-    def _run_kwargs(self) -> dict[str, Any]:
-        from .solvers import RK4, DoPri5, Record, SteadyState
-
-        solver = DoPri5(rtol=self.rtol) if self.solver == "dopri5" else RK4()
-        return {
-            "cycles": self.cycles,
-            "solver": solver,
-            "steady_state": (
-                SteadyState(rtol=self.steady_rtol, max_period=2) if self.steady_state else None
-            ),
-            "record": Record(samples_per_cycle=0),
-        }
-
-    def _extra_kwargs(self) -> dict[str, Any]:
-        return {}
+    def _model(self) -> Model:
+        return make_model(self.model)
 
     def _initial(self, pairs: list[GearPair]):
         """Per-pair starts: the stable exact LTV periodic state, else the static state."""
@@ -303,14 +292,11 @@ class _TimeIntegration(Analysis):
     def _shooting_runs(self, pairs: list[GearPair]):
         from ._engine.shoot import periodic_runs
         from ._ltv import batch as _batch
-        from .models import make_model
 
-        kw = self._run_kwargs()
         m11, m12, m21, m22, *_, tc = _batch.floquet_arrays(pairs)
         jac = np.stack([np.stack([m11, m12 * tc], -1), np.stack([m21 / tc, m22], -1)], -2)
-        model = make_model(self.model, self._extra_kwargs().get("rigid_body"))
-        trajs, _ = periodic_runs(pairs, model, kw["solver"], kw["steady_state"], self.cycles,
-                                 self._initial(pairs), jac)  # fmt: skip
+        trajs, _ = periodic_runs(pairs, self._model(), self.solver, self.steady_state,
+                                 self.cycles, self._initial(pairs), jac)  # fmt: skip
         return trajs
 
     def compute(self, pairs):
@@ -320,14 +306,40 @@ class _TimeIntegration(Analysis):
         if self.initial == "shooting":
             trajs = self._shooting_runs(pairs)
         else:
-            trajs = simulate_many(pairs, model=self.model, initial=self._initial(pairs),
-                                  **self._run_kwargs(), **self._extra_kwargs())  # fmt: skip
+            trajs = simulate_many(pairs, model=self._model(), initial=self._initial(pairs),
+                                  cycles=self.cycles, solver=self.solver,
+                                  steady_state=self.steady_state,
+                                  record=Record(samples_per_cycle=0))  # fmt: skip
         sfx = self._suffix()
         return {
             f"p2p_{sfx}": np.array([t.peak_to_peak(cycles=self.p2p_cycles) for t in trajs]),
             f"cycles_{sfx}": np.array([float(t.cycles) for t in trajs]),
             f"status_{sfx}": np.array([str(t.status) for t in trajs], dtype=object),
+            MESSAGE: np.array(
+                [t.message if t.status == "failed" else "" for t in trajs], dtype=object
+            ),  # fmt: skip
         }
+
+
+#: the starts of the time-integration analyses
+INITIAL_STARTS = ("static", "periodic", "shooting")
+
+
+def _names(names) -> str:
+    return "one of " + ", ".join(repr(n) for n in names)
+
+
+def _steady(spec: Any, field: str) -> SteadyState | None:
+    """A SteadyState from an object, a bool (True: the analyses' default) or a mapping."""
+    if spec is None or spec is False:
+        return None
+    if spec is True:
+        return _default_steady()
+    if isinstance(spec, SteadyState):
+        return spec
+    if isinstance(spec, Mapping):
+        return build_options(SteadyState, spec, field)
+    raise ParameterError(field, spec, "a geardyn.solvers.SteadyState, true/false or a table")
 
 
 @functools.lru_cache(maxsize=2)  # the LTV and NLTV analyses of one sweep block share it
@@ -359,26 +371,86 @@ class LTV(_TimeIntegration):
 @dataclass(frozen=True)
 class NLTV(_TimeIntegration):
     """NLTV peak-to-peak by time integration: ``p2p_nltv`` (m), ``cycles_nltv``,
-    ``status_nltv``; ``rigid_body`` as in :func:`geardyn.simulate` (default "project").
+    ``status_nltv``.
+
+    ``rigid_body``: a :class:`geardyn.models.RigidBody` or its name, as in
+    :func:`geardyn.simulate` (default ``Project()``).
     """
 
-    rigid_body: str = "project"
+    rigid_body: RigidBody = Project()
     name: ClassVar[str] = "nltv"
     model: ClassVar[str] = "nltv"
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.rigid_body not in ("project", "filter", "ground"):
+        object.__setattr__(self, "rigid_body", make_rigid_body(self.rigid_body, "NLTV.rigid_body"))
+        if self.initial == "shooting" and not isinstance(self.rigid_body, Project):
             raise ParameterError(
-                "NLTV.rigid_body", self.rigid_body, "'project', 'filter' or 'ground'"
-            )
-        if self.initial == "shooting" and self.rigid_body != "project":
-            raise ParameterError(
-                "NLTV.initial", self.initial, "'static' or 'periodic' unless rigid_body='project'"
+                "NLTV.initial", self.initial, "'static' or 'periodic' unless rigid_body is Project"
             )
 
-    def _extra_kwargs(self):
-        return {"rigid_body": self.rigid_body}
+    def _model(self) -> Model:
+        return make_model("nltv", self.rigid_body)
+
+
+# ---------------------------------------------------------------------------
+# derived variables: computed from the variables of other analyses
+# ---------------------------------------------------------------------------
+
+
+class Derived(abc.ABC):
+    """A variable computed from other analyses' variables, once all of them are present.
+
+    A sweep adds every registered derived variable whose :attr:`requires` are all among
+    its variables (:data:`DERIVED`).
+    """
+
+    requires: ClassVar[tuple[str, ...]]
+
+    @abc.abstractmethod
+    def variables(self) -> dict[str, Variable]:
+        """Variables produced, by name."""
+
+    @abc.abstractmethod
+    def derive(self, values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The derived arrays from the required ones (same shapes)."""
+
+
+class LDelta(Derived):
+    """``L_delta = 20 log10(p2p_ltv / p2p_nltv)`` (dB): how much the NLTV model lowers the
+    response. Defined where the NLTV run ended "ok" and the LTV run ended "ok" or
+    "diverged" (then the value is a lower bound); NaN elsewhere."""
+
+    requires = ("p2p_ltv", "p2p_nltv", "status_ltv", "status_nltv")
+
+    def variables(self):
+        return {
+            "L_delta": Variable(
+                units="dB",
+                description="20 log10(p2p_ltv / p2p_nltv); NaN where the NLTV run did not "
+                "end 'ok' or the LTV run failed",
+            )
+        }
+
+    def derive(self, values):
+        ok = (values["status_nltv"] == "ok") & np.isin(values["status_ltv"], ("ok", "diverged"))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ld = 20.0 * np.log10(values["p2p_ltv"] / values["p2p_nltv"])
+        return {"L_delta": np.where(ok, ld, np.nan)}
+
+
+#: the derived variables a sweep adds where their inputs are present
+DERIVED: tuple[Derived, ...] = (LDelta(),)
+
+#: optional key of :meth:`Analysis.compute`'s result: a per-point message ("" for none),
+#: recorded by a sweep for failed points
+MESSAGE = "_message"
+
+
+def derived_for(names) -> list[Derived]:
+    """The registered derived variables whose inputs are all in ``names``."""
+    have = set(names)
+    return [d for d in DERIVED if set(d.requires) <= have]
 
 
 _REGISTRY: dict[str, type[Analysis]] = {}

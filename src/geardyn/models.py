@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from .errors import ParameterError, check_int, check_real
 
@@ -65,6 +65,8 @@ __all__ = [
     "Filter",
     "Ground",
     "make_model",
+    "make_rigid_body",
+    "RIGID_BODIES",
     "butterworth_coefficients",
 ]
 
@@ -221,7 +223,8 @@ class NLTV(Model):
         return f"nltv/{self.rigid_body.name}"
 
 
-_RIGID = {"project": Project, "filter": Filter, "ground": Ground}
+#: the rigid-body treatments by name (the one registry of their names)
+RIGID_BODIES: dict[str, type[RigidBody]] = {c.name: c for c in (Project, Filter, Ground)}
 
 
 def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None = None) -> Model:
@@ -239,7 +242,7 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
                 raise ParameterError(
                     "rigid_body", rigid_body, "None for the LTV model", "only NLTV has it"
                 )
-            return NLTV(rigid_body=_rigid(rigid_body))
+            return NLTV(rigid_body=make_rigid_body(rigid_body))
         return model
     if model == "ltv":
         if rigid_body is not None:
@@ -251,17 +254,24 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
             )
         return LTV()
     if model == "nltv":
-        return NLTV(rigid_body=_rigid("project" if rigid_body is None else rigid_body))
+        return NLTV(rigid_body=make_rigid_body("project" if rigid_body is None else rigid_body))
     raise ParameterError("model", model, "'ltv', 'nltv' or a geardyn.models.Model")
 
 
-def _rigid(rb: str | RigidBody) -> RigidBody:
-    if isinstance(rb, RigidBody):
-        return rb
-    if isinstance(rb, str) and rb in _RIGID:
-        return _RIGID[rb]()
+def make_rigid_body(spec: str | RigidBody | Any, field: str = "rigid_body") -> RigidBody:
+    """A rigid-body treatment from an object, a name (:data:`RIGID_BODIES`) or a mapping
+    ``{"name": ..., **options}`` (as in a sweep file)."""
+    if isinstance(spec, RigidBody):
+        return spec
+    if isinstance(spec, str) and spec in RIGID_BODIES:
+        return RIGID_BODIES[spec]()
+    if isinstance(spec, dict) and spec.get("name") in RIGID_BODIES:
+        from .solvers import build_options
+
+        opts = {k: v for k, v in spec.items() if k != "name"}
+        return build_options(RIGID_BODIES[spec["name"]], opts, field)
     raise ParameterError(
-        "rigid_body", rb, f"one of {sorted(_RIGID)} or a Project/Filter/Ground object"
+        field, spec, f"one of {sorted(RIGID_BODIES)} or a Project/Filter/Ground object"
     )
 
 

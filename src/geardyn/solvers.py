@@ -15,12 +15,14 @@ Kelley-Lemanski friction in the NLTV model) as events and hold a sliding velocit
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from .errors import ParameterError, check_int, check_real
 
-__all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record"]
+__all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS", "make_solver"]
 
 
 class Solver:
@@ -223,3 +225,37 @@ class Record:
         if self.samples_per_cycle == 0:
             return 0
         return budget if self.cycles is None else min(self.cycles, budget)
+
+
+#: the solvers by name (the one registry of solver names: CLI, sweep files, stored results)
+SOLVERS: dict[str, type[Solver]] = {cls.name: cls for cls in (RK4, DoPri5)}
+
+
+def options_dict(obj: Any) -> dict[str, Any]:
+    """An option object as a plain dict: ``{"name": ..., **fields}`` (name if it has one)."""
+    out = {"name": obj.name} if hasattr(obj, "name") else {}
+    out.update({f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)})
+    return out
+
+
+def build_options(cls: type, options: Mapping[str, Any], field: str) -> Any:
+    """``cls(**options)``, with an unknown option reported as a :class:`ParameterError`."""
+    known = [f.name for f in dataclasses.fields(cls)]
+    for key, value in options.items():
+        if key not in known:
+            raise ParameterError(f"{field}.{key}", value, f"an option of {cls.__name__}: {known}")
+    return cls(**options)
+
+
+def make_solver(spec: Solver | str | Mapping[str, Any], *, field: str = "solver") -> Solver:
+    """A solver from an object, a name (:data:`SOLVERS`) or ``{"name": ..., **options}``."""
+    if isinstance(spec, Solver):
+        return spec
+    if isinstance(spec, str) and spec in SOLVERS:
+        return SOLVERS[spec]()
+    if isinstance(spec, Mapping) and spec.get("name") in SOLVERS:
+        opts = {k: v for k, v in spec.items() if k != "name"}
+        return build_options(SOLVERS[spec["name"]], opts, field)
+    raise ParameterError(
+        field, spec, f"a geardyn.solvers.Solver, one of {sorted(SOLVERS)} or a table with name"
+    )

@@ -120,7 +120,7 @@ def sweep(
 
 def _check_size(axes: Mapping[str, ArrayLike], objs: list[_analyses.Analysis]) -> None:
     """Refuse a grid whose dataset (held in memory when returned) cannot fit in memory."""
-    per_point = 9  # the status and L_delta variables of the layout
+    per_point = 1 + 8 * len(_analyses.DERIVED)  # the status and derived variables
     for a in objs:
         for v in a.variables().values():
             size = 1 if v.dtype in ("status", "code") else 8
@@ -152,6 +152,7 @@ def open_sweep(store: str | Path) -> xr.Dataset:
         mask = np.repeat(mask, c, axis=axis)
     mask = mask[tuple(slice(0, ds.sizes[d]) for d in dims)]
     ds.attrs["completed_points"] = int(mask.sum())
+    ds.attrs.setdefault(_FAILURES, "{}")
     for name, var in ds.data_vars.items():
         m = xr.DataArray(mask, dims=dims)
         fill = _NOT_COMPUTED if var.attrs.get("geardyn_categorical") else np.nan
@@ -176,12 +177,9 @@ class _Layout:
                         "sweep(analyses)", a.name, f"unique variable names ({name!r})"
                     )
                 self.variables[name] = var
-        if "p2p_ltv" in self.variables and "p2p_nltv" in self.variables:
-            self.variables["L_delta"] = _analyses.Variable(
-                units="dB",
-                description="20 log10(p2p_ltv / p2p_nltv) (section 7.2); NaN where the NLTV "
-                "run did not end 'ok' or the LTV run failed",
-            )
+        self.derived = _analyses.derived_for(self.variables)
+        for d in self.derived:
+            self.variables.update(d.variables())
         self.variables["status"] = _analyses.Variable(
             dtype="status", description="worst status of the analyses at this point"
         )
@@ -297,8 +295,10 @@ def compute_block(
     objs: Sequence[_analyses.Analysis],
     region: tuple[slice, ...],
     threads: int | None = None,
-) -> dict[str, np.ndarray]:
-    """Evaluate every analysis on one block; arrays of the block's shape (+ extra dims)."""
+) -> dict[str, Any]:
+    """Evaluate every analysis on one block; arrays of the block's shape (+ extra dims), and
+    under :data:`geardyn.analyses.MESSAGE` the first failure message of the block ("" if
+    no point failed)."""
     if threads is not None:
         _limit_threads(threads)
     from threadpoolctl import threadpool_limits
@@ -309,7 +309,7 @@ def compute_block(
 
 def _compute_block(
     grid: Grid, objs: Sequence[_analyses.Analysis], region: tuple[slice, ...]
-) -> dict[str, np.ndarray]:
+) -> dict[str, Any]:
     shape = tuple(len(range(*s.indices(n))) for s, n in zip(region, grid.shape, strict=True))
     n = int(np.prod(shape))
     pairs: list[GearPair | None] = []
@@ -322,10 +322,12 @@ def _compute_block(
             pairs.append(None)
             build_error.append(str(exc))
     valid = [i for i, p in enumerate(pairs) if p is not None]
-    out: dict[str, np.ndarray] = {}
+    out: dict[str, Any] = {}
     statuses = []
+    messages = list(build_error)
     for a in objs:
         res = _guarded(a, [pairs[i] for i in valid]) if valid else {}
+        messages += [f"{a.name}: {m}" for m in res.get(_analyses.MESSAGE, ()) if m]
         for name, var in a.variables().items():
             extra = tuple(len(v) for _, v in var.extra_dims)
             if var.dtype in ("status", "code"):
@@ -339,19 +341,15 @@ def _compute_block(
             out[name] = full.reshape(shape + extra)
             if var.dtype == "status":
                 statuses.append(out[name])
-    if "p2p_ltv" in out and "p2p_nltv" in out:
-        # defined where the NLTV run reached a bounded response and the LTV run either did
-        # too or diverged (then gamma is a lower bound, as in the paper's section 7.2)
-        ok = (out["status_nltv"] == "ok") & np.isin(out["status_ltv"], ("ok", "diverged"))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ld = 20.0 * np.log10(out["p2p_ltv"] / out["p2p_nltv"])
-        out["L_delta"] = np.where(ok, ld, np.nan)
+    for d in _analyses.derived_for(out):
+        out.update(d.derive(out))
     names = list(_STATUS_RANK)  # ordered from best to worst
     rank = np.zeros(n, dtype=np.int64)
     for st in statuses:
         rank = np.maximum(rank, [_STATUS_RANK.get(v, len(names) - 1) for v in st.ravel()])
     rank[[i for i in range(n) if pairs[i] is None]] = _STATUS_RANK["failed"]
     out["status"] = np.asarray(names, dtype=object)[rank].reshape(shape)
+    out[_analyses.MESSAGE] = messages[0] if messages else ""
     return out
 
 
@@ -364,12 +362,15 @@ def _guarded(a: _analyses.Analysis, pairs: list[GearPair]) -> dict[str, np.ndarr
         pass
     variables = a.variables()
     rows: dict[str, list] = {name: [] for name in variables}
+    messages = []
     for p in pairs:
         try:
             one = a.compute([p])
             for name in variables:
                 rows[name].append(np.asarray(one[name])[0])
-        except Exception:  # noqa: BLE001 - the point's status says it failed
+            messages.append(str(np.asarray(one.get(_analyses.MESSAGE, [""]))[0]))
+        except Exception as exc:  # noqa: BLE001 - the point's status says it failed
+            messages.append(f"{type(exc).__name__}: {exc}")
             for name, var in variables.items():
                 extra = tuple(len(v) for _, v in var.extra_dims)
                 if var.dtype == "status":
@@ -378,10 +379,12 @@ def _guarded(a: _analyses.Analysis, pairs: list[GearPair]) -> dict[str, np.ndarr
                     rows[name].append("failed" if "failed" in var.categories else "")
                 else:
                     rows[name].append(np.full(extra, np.nan) if extra else np.nan)
-    return {
+    out = {
         name: np.asarray(v, dtype=object if variables[name].dtype in ("status", "code") else float)
         for name, v in rows.items()
     }
+    out[_analyses.MESSAGE] = np.asarray(messages, dtype=object)
+    return out
 
 
 def _limit_threads(threads: int) -> None:
@@ -393,9 +396,11 @@ def _limit_threads(threads: int) -> None:
         pass
 
 
-def _encode(layout: _Layout, block: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    enc = {}
+def _encode(layout: _Layout, block: dict[str, Any]) -> dict[str, Any]:
+    enc = {_analyses.MESSAGE: str(block.get(_analyses.MESSAGE, ""))}
     for name, arr in block.items():
+        if name == _analyses.MESSAGE:
+            continue
         var = layout.variables[name]
         if var.dtype in ("status", "code"):
             cats = layout.categories(var)
@@ -543,12 +548,25 @@ def _advance(bar, layout: _Layout, b: tuple[int, ...]) -> None:
 
 def _run_memory(layout: _Layout, client, progress: bool) -> xr.Dataset:
     ds = layout.template(lazy=False)
+    failures = {}
     for b, res in _execute(layout, layout.blocks(), client, progress):
         region = layout.region(b)
+        if msg := res.pop(_analyses.MESSAGE):
+            failures[_block_key(b)] = msg
         for name, arr in res.items():
             ds[name].values[region] = arr
     ds.attrs["completed_points"] = layout.grid.size
+    ds.attrs[_FAILURES] = json.dumps(failures, sort_keys=True)
     return _decode(ds)
+
+
+#: dataset attribute: the first failure message of each block that had one, as JSON
+#: ``{"i,j": message}`` (block indices along the sweep axes)
+_FAILURES = "block_failures"
+
+
+def _block_key(b: tuple[int, ...]) -> str:
+    return ",".join(str(i) for i in b)
 
 
 def _run_store(layout: _Layout, path: Path, client, progress: bool, overwrite: bool):
@@ -587,8 +605,12 @@ def _run_store(layout: _Layout, path: Path, client, progress: bool, overwrite: b
     done_arr = root[_DONE_GROUP][_DONE_ARRAY]
     done = np.asarray(done_arr[...]).astype(bool)
     todo = [b for b in layout.blocks() if not done[b]]
+    failures = json.loads(root.attrs.get(_FAILURES, "{}"))
     for b, res in _execute(layout, todo, client, progress):
         region = layout.region(b)
+        if msg := res.pop(_analyses.MESSAGE):
+            failures[_block_key(b)] = msg
+            root.attrs[_FAILURES] = json.dumps(failures, sort_keys=True)
         for name, arr in res.items():
             var = layout.variables[name]
             sel = region + (slice(None),) * len(var.extra_dims)
