@@ -86,3 +86,25 @@ def test_public_modules_declare_all():
         assert hasattr(mod, "__all__"), name
         for item in mod.__all__:
             assert hasattr(mod, item), f"{name}.{item}"
+
+
+VERBS = ["floquet", "periodic_response", "ltv_response", "floquet_many", "periodic_many",
+         "floquet_zones", "harmonic_balance", "subharmonic_determinant", "simulate",
+         "simulate_many"]  # fmt: skip
+
+
+@pytest.mark.parametrize("name", VERBS)
+def test_verbs_have_explicit_signatures(name):
+    """No ``**kwargs`` in a verb's signature: every keyword is documented and visible."""
+    import inspect
+
+    params = inspect.signature(getattr(geardyn, name)).parameters.values()
+    assert not any(p.kind is p.VAR_KEYWORD for p in params)
+
+
+@pytest.mark.parametrize("name", VERBS)
+def test_an_unknown_keyword_is_a_parameter_error_naming_it(name):
+    pair = geardyn.GearPair.vaishya_singh_2001()
+    arg = [pair] if name.endswith("_many") else pair
+    with pytest.raises(geardyn.ParameterError, match=r"\(speeed=\.\.\.\)"):
+        getattr(geardyn, name)(arg, speeed=3000)

@@ -7,9 +7,13 @@ Numerical failures of a single run are *not* exceptions: results carry a ``statu
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 import os
+from collections.abc import Callable
 from numbers import Integral, Real
+from typing import Any, TypeVar
 
 __all__ = ["GeardynError", "ParameterError", "ConfigError"]
 
@@ -96,6 +100,28 @@ def check_real(
     ):
         raise ParameterError(field, value, _range_text(lo, hi, lo_open, hi_open))
     return x
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def checked_keywords(func: F) -> F:
+    """Decorate a verb so that an unknown keyword argument raises :class:`ParameterError`
+    naming it and the allowed keywords (instead of a ``TypeError``); the signature stays
+    explicit (``inspect.signature`` shows it)."""
+    params = inspect.signature(func).parameters
+    allowed = [n for n, p in params.items() if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    if any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        raise TypeError(f"{func.__name__} takes **kwargs: nothing to check")
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        for key in kwargs:
+            if key not in params:
+                reject_unknown(func.__name__, {key: kwargs[key]}, allowed)
+        return func(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
 
 
 def reject_unknown(func: str, unknown: dict[str, object], allowed) -> None:

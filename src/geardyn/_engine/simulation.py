@@ -10,19 +10,14 @@ from collections.abc import Sequence
 from typing import Any
 
 from .._model.pair import GearPair
-from ..errors import ParameterError, check_int, check_memory, check_real, reject_unknown
+from ..errors import ParameterError, check_int, check_memory, check_real, checked_keywords
 from ..models import Model, RigidBody, make_model
 from ..solvers import DoPri5, Record, Solver, SteadyState
 from .trajectory import Trajectory
 
 __all__ = ["simulate", "simulate_many"]
 
-_KEYWORDS = (
-    "model", "rigid_body", "cycles", "solver", "steady_state", "record", "initial",
-    "divergence", "event_tol", "threads",
-)  # fmt: skip
-
-
+@checked_keywords
 def simulate(
     pair: GearPair,
     *,
@@ -36,7 +31,6 @@ def simulate(
     divergence: float = 1e3,
     event_tol: float = 1e-12,
     threads: int | None = None,
-    **unknown: Any,
 ) -> Trajectory:
     """Integrate the equations of motion of one gear pair in time.
 
@@ -84,7 +78,6 @@ def simulate(
     ParameterError
         For invalid arguments (naming the argument), before any work starts.
     """
-    reject_unknown("simulate", unknown, _KEYWORDS)
     if not isinstance(pair, GearPair):
         raise ParameterError("pair", pair, "a geardyn.GearPair")
     return simulate_many(
@@ -102,6 +95,7 @@ def simulate(
     )[0]
 
 
+@checked_keywords
 def simulate_many(
     pairs: Sequence[GearPair],
     *,
@@ -115,7 +109,6 @@ def simulate_many(
     divergence: float = 1e3,
     event_tol: float = 1e-12,
     threads: int | None = None,
-    **unknown: Any,
 ) -> list[Trajectory]:
     """Integrate many gear pairs at once, in parallel over the pairs.
 
@@ -128,7 +121,6 @@ def simulate_many(
     list of Trajectory
         One per pair, in order.
     """
-    reject_unknown("simulate_many", unknown, _KEYWORDS)
     if isinstance(pairs, GearPair) or not isinstance(pairs, Sequence):
         raise ParameterError("pairs", pairs, "a sequence of geardyn.GearPair")
     pairs = list(pairs)

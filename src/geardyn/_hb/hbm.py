@@ -40,8 +40,8 @@ from .._model.fourier import mesh_fourier
 from .._model.io import DatasetIO
 from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
-from .._model.validate import check_choice, check_frequencies, check_pair, reject_unknown
-from ..errors import ParameterError, check_int, check_memory
+from .._model.validate import check_choice, check_frequencies, check_pair
+from ..errors import ParameterError, check_int, check_memory, checked_keywords
 from ..status import Status
 from . import hill as _hill
 
@@ -100,6 +100,7 @@ class HarmonicBalance(DatasetIO):
         return self.frequencies.size
 
 
+@checked_keywords
 def harmonic_balance(
     pair: GearPair,
     *,
@@ -108,7 +109,6 @@ def harmonic_balance(
     parameter_harmonics: int | None = None,
     method: str = "hill",
     chunk: int = 1024,
-    **unknown: Any,
 ) -> HarmonicBalance:
     """Harmonic balance of the LTV DTE equation of ``pair`` at many mesh frequencies.
 
@@ -130,11 +130,6 @@ def harmonic_balance(
     -------
     HarmonicBalance
     """
-    reject_unknown(
-        "harmonic_balance",
-        unknown,
-        ("mesh_freq_hz", "harmonics", "parameter_harmonics", "method", "chunk"),
-    )
     check_pair("harmonic_balance", pair)
     freqs = check_frequencies("harmonic_balance(mesh_freq_hz)", mesh_freq_hz)
     check_choice("harmonic_balance(method)", method, _METHODS)

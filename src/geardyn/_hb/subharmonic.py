@@ -34,8 +34,8 @@ from numpy.typing import NDArray
 
 from .._model.fourier import mesh_fourier
 from .._model.pair import GearPair
-from .._model.validate import check_choice, check_frequencies, check_pair, reject_unknown
-from ..errors import ParameterError, check_int
+from .._model.validate import check_choice, check_frequencies, check_pair
+from ..errors import ParameterError, check_int, checked_keywords
 from . import hill as _hill
 
 __all__ = ["SubharmonicDeterminant", "subharmonic_determinant"]
@@ -154,6 +154,7 @@ def subharmonic_matrix_parts(pair: GearPair, terms: int, parameter_harmonics: in
     )
 
 
+@checked_keywords
 def subharmonic_determinant(
     pair: GearPair,
     *,
@@ -161,7 +162,6 @@ def subharmonic_determinant(
     terms: int = 2,
     parameter_harmonics: int | None = None,
     form: str = "derived",
-    **unknown: Any,
 ) -> SubharmonicDeterminant:
     """Normalised ``det K_u`` of the sub-harmonic balance (paper eqs. 19-20).
 
@@ -182,11 +182,6 @@ def subharmonic_determinant(
     -------
     SubharmonicDeterminant
     """
-    reject_unknown(
-        "subharmonic_determinant",
-        unknown,
-        ("mesh_freq_hz", "terms", "parameter_harmonics", "form"),
-    )
     check_pair("subharmonic_determinant", pair)
     freqs = check_frequencies("subharmonic_determinant(mesh_freq_hz)", mesh_freq_hz)
     terms = check_int("subharmonic_determinant(terms)", terms, lo=1)

@@ -52,8 +52,8 @@ from numpy.typing import NDArray
 from .._model.io import DatasetIO
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
-from .._model.validate import check_choice, check_pair, reject_unknown
-from ..errors import ParameterError, check_int, check_memory, check_real
+from .._model.validate import check_choice, check_pair
+from ..errors import ParameterError, check_int, check_memory, check_real, checked_keywords
 from ..status import Status
 from . import periodic as per
 from . import propagators as _solvers
@@ -364,7 +364,8 @@ def _floquet_from_monodromy(mono, cyc: LTVCycle, method: str) -> FloquetResult:
 # ---------------------------------------------------------------------------
 
 
-def floquet(pair: GearPair, *, method: str = "auto", **unknown: Any) -> FloquetResult:
+@checked_keywords
+def floquet(pair: GearPair, *, method: str = "auto") -> FloquetResult:
     """Floquet multipliers of the LTV DTE equation of ``pair`` over one mesh cycle.
 
     Parameters
@@ -379,7 +380,6 @@ def floquet(pair: GearPair, *, method: str = "auto", **unknown: Any) -> FloquetR
     -------
     FloquetResult
     """
-    reject_unknown("floquet", unknown, ("method",))
     check_pair("floquet", pair)
     cyc, meth = _resolve("floquet", pair, method, forcing=False)
     return _floquet_from_monodromy(per.cycle_monodromy(cyc, meth), cyc, meth)
@@ -390,13 +390,13 @@ def _floquet_numpy(cyc: LTVCycle, meth: str) -> FloquetResult:
     return _floquet_from_monodromy(per.cycle_monodromy(cyc, meth, compiled=False), cyc, meth)
 
 
+@checked_keywords
 def periodic_response(
     pair: GearPair,
     *,
     samples: int = 512,
     harmonics: int = 25,
     method: str = "auto",
-    **unknown: Any,
 ) -> PeriodicResponse:
     """Exact periodic steady state of the LTV DTE equation of ``pair``.
 
@@ -418,7 +418,6 @@ def periodic_response(
         With ``status`` UNSTABLE if the periodic solution is unstable and FAILED (and
         NaN arrays) if ``I - M`` is singular.
     """
-    reject_unknown("periodic_response", unknown, ("samples", "harmonics", "method"))
     check_pair("periodic_response", pair)
     harmonics = check_int("periodic_response(harmonics)", harmonics, lo=1)
     samples = check_int("periodic_response(samples)", samples, lo=16)
@@ -554,6 +553,7 @@ def _periodic_numpy(cyc: LTVCycle, meth: str, samples: int, harmonics: int) -> P
 _INITIAL = ("static", "periodic", "zero")
 
 
+@checked_keywords
 def ltv_response(
     pair: GearPair,
     *,
@@ -562,7 +562,6 @@ def ltv_response(
     initial: str | tuple[float, float] = "static",
     method: str = "auto",
     divergence_limit: float | None = None,
-    **unknown: Any,
 ) -> LTVResponse:
     """Exact transient of the LTV DTE equation, sampled ``samples_per_cycle`` times a cycle.
 
@@ -591,11 +590,6 @@ def ltv_response(
     -------
     LTVResponse
     """
-    reject_unknown(
-        "ltv_response",
-        unknown,
-        ("cycles", "samples_per_cycle", "initial", "method", "divergence_limit"),
-    )
     check_pair("ltv_response", pair)
     cycles = check_int("ltv_response(cycles)", cycles, lo=1)
     spc = check_int("ltv_response(samples_per_cycle)", samples_per_cycle, lo=2)
@@ -744,7 +738,8 @@ class FloquetBatch(DatasetIO):
         return self.spectral_radius.size
 
 
-def floquet_many(pairs: Any, **unknown: Any) -> FloquetBatch:
+@checked_keywords
+def floquet_many(pairs: Any) -> FloquetBatch:
     """Floquet analysis of a sequence of pairs, vectorised.
 
     Rectangular-stiffness pairs are evaluated together with the closed-form segment
@@ -763,7 +758,6 @@ def floquet_many(pairs: Any, **unknown: Any) -> FloquetBatch:
     from .._model.validate import check_pairs
     from . import batch as _batch
 
-    reject_unknown("floquet_many", unknown, ())
     pairs = check_pairs("floquet_many", pairs)
     if not pairs:
         e = np.empty(0)
@@ -845,8 +839,12 @@ class PeriodicBatch(DatasetIO):
         return self.peak_to_peak.size
 
 
+@checked_keywords
 def periodic_many(
-    pairs: Any, *, harmonics: int = 0, chunk: int = 2048, **unknown: Any
+    pairs: Any,
+    *,
+    harmonics: int = 0,
+    chunk: int = 2048,
 ) -> PeriodicBatch:
     """Exact periodic response (peak-to-peak, optional harmonics) of many pairs, vectorised.
 
@@ -872,7 +870,6 @@ def periodic_many(
     from .._model.validate import check_pairs
     from . import batch as _batch
 
-    reject_unknown("periodic_many", unknown, ("harmonics", "chunk"))
     pairs = check_pairs("periodic_many", pairs)
     harmonics = check_int("periodic_many(harmonics)", harmonics, lo=0)
     chunk = check_int("periodic_many(chunk)", chunk, lo=1)
@@ -975,7 +972,8 @@ def _char_poly_scan(pair: GearPair, freqs: NDArray[np.float64]):
     return 1.0 + tr_ + det, 1.0 - tr_ + det
 
 
-def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[Zone]:
+@checked_keywords
+def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any) -> list[Zone]:
     """Exact parametric-instability zones of the LTV equation over a frequency range.
 
     The monodromy is evaluated on the grid ``mesh_freq_hz``; a zone is where a real
@@ -1003,7 +1001,6 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
 
     from .._model.validate import check_frequencies
 
-    reject_unknown("floquet_zones", unknown, ("mesh_freq_hz",))
     check_pair("floquet_zones", pair)
     f = check_frequencies("floquet_zones(mesh_freq_hz)", mesh_freq_hz)
     if f.size < 2 or np.any(np.diff(f) <= 0):
