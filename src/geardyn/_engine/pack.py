@@ -18,7 +18,6 @@ from ..solvers import RK4, DoPri5, Record, Solver, SteadyState
 from ..stiffness import FourierSeries, Rectangular, Sampled
 from . import kernels as K
 
-_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
 _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
 
 
@@ -90,35 +89,9 @@ def _stiffness_pieces(pair: GearPair, t0: np.ndarray, t1: np.ndarray):
     )
 
 
-def _mean_friction_term(cyc: MeshCycle) -> float:
-    """Cycle mean of the kinematic friction term f(t), N (Gauss-Legendre per segment)."""
-    segs = np.asarray(cyc.segments())
-    if not segs.size:
-        return 0.0
-    a, b = segs[:, 0], segs[:, 1]
-    half = 0.5 * (b - a)
-    nodes = (0.5 * (a + b))[:, None] + half[:, None] * _GAUSS_X[None, :]
-    vals = cyc.friction_term(nodes * cyc.t_c)
-    return float(np.sum((vals @ _GAUSS_W) * half))
-
-
-def _mean_rigid_force(cyc: MeshCycle) -> float:
-    """Cycle mean of the kinematic rigid-body friction force sum mu_i N_i r_i, N."""
-    segs = np.asarray(cyc.segments())
-    p = cyc.pair
-    a, b = segs[:, 0], segs[:, 1]
-    half = 0.5 * (b - a)
-    nodes = (0.5 * (a + b))[:, None] + half[:, None] * _GAUSS_X[None, :]
-    tp, tg = cyc.friction_torques(nodes * cyc.t_c)
-    vals = tp / p.base_radius_pinion + tg / p.base_radius_gear
-    return float(np.sum((vals @ _GAUSS_W) * half))
-
-
 def initial_state(pair: GearPair, cyc: MeshCycle) -> tuple[float, float]:
-    """Static deflection ``eps_mean + (N + f_mean) / k_mean`` at rest (paper section 7.1)."""
-    load = cyc.mean_load_term()
-    fbar = _mean_friction_term(cyc) if friction_code(pair.friction) else 0.0
-    return pair.static_te.mean + (load + fbar) / pair.mean_stiffness, 0.0
+    """The static start: at rest at :meth:`MeshCycle.static_deflection`."""
+    return cyc.static_deflection(), 0.0
 
 
 def _geometry(pair: GearPair) -> dict[str, float]:
@@ -335,7 +308,7 @@ def pack(
         if isinstance(rb, Ground):
             # the spring carries the mean friction torque of the rigid-body mode:
             # M_r s'' = Q_r + Q_sp / R_g = 0 on average, Q_sp = -k_t theta_g
-            qsp = -g["rg"] * _mean_rigid_force(cyc) if fcode else 0.0
+            qsp = -g["rg"] * cyc.mean_rigid_friction_force() if fcode else 0.0
             thg0 = -qsp / P[k, K.P_KT]
         if initial is None:
             d0, v0 = initial_state(pair, cyc)

@@ -17,6 +17,7 @@ from .trajectory import Trajectory
 
 __all__ = ["simulate", "simulate_many"]
 
+
 @checked_keywords
 def simulate(
     pair: GearPair,

@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._model.io import DatasetIO
+from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
 from .._model.validate import check_choice, check_pair
@@ -577,9 +578,10 @@ def ltv_response(
     samples_per_cycle : int
         Uniform samples per mesh cycle (>= 2).
     initial : {"static", "periodic", "zero"} or (delta0 [m], delta_dot0 [m/s])
-        ``"static"``: at rest at the static deflection ``eps_mean + N / k_mean`` (as in the
-        paper, section 7.1); ``"periodic"``: on the periodic solution; ``"zero"``: at rest
-        at ``delta = 0``.
+        ``"static"``: at rest at the static deflection
+        ``eps_mean + (N + f_mean) / k_mean`` (:meth:`MeshCycle.static_deflection`, the
+        start of :func:`geardyn.simulate` too); ``"periodic"``: on the periodic solution;
+        ``"zero"``: at rest at ``delta = 0``.
     method : str
         ``"auto"`` or an exact method of the module docstring.
     divergence_limit : float, optional
@@ -619,7 +621,7 @@ def ltv_response(
     flo = _floquet_from_monodromy(chain.monodromy, cyc, meth)
     if isinstance(initial, str):
         if initial == "static":
-            x = (cyc.eps_mean + dref, 0.0)
+            x = (MeshCycle(pair).static_deflection(), 0.0)
         elif initial == "zero":
             x = (0.0, 0.0)
         else:

@@ -25,6 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from ..friction import ContactConditions
 from .pair import GearPair
 
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
+
 __all__ = ["MeshCycle", "Contact", "mesh_cycle"]
 
 _BREAK_TOL = 1e-12
@@ -211,6 +213,44 @@ class MeshCycle:
         t_eq = p.inertia_gear * p.base_radius_pinion * p.torque
         t_eq += p.inertia_pinion * p.base_radius_gear * p.torque_gear
         return t_eq / p.inertia_sum
+
+    def cycle_mean(self, func) -> float:
+        """Mean over one cycle of ``func(t)`` (t in s), smooth on every piece of the cycle:
+        24-point Gauss-Legendre per piece (exact to rounding for polynomials of degree
+        < 48, so for the piecewise-linear terms of piecewise-constant friction laws)."""
+        segs = np.asarray(self.segments())
+        if not segs.size:
+            return 0.0
+        a, b = segs[:, 0], segs[:, 1]
+        half = 0.5 * (b - a)
+        nodes = (0.5 * (a + b))[:, None] + half[:, None] * _GAUSS_X[None, :]
+        vals = func(nodes * self.t_c)
+        return float(np.sum((vals @ _GAUSS_W) * half))
+
+    def mean_friction_term(self) -> float:
+        """Cycle mean of the kinematic friction term f(t) of eq. 7, N."""
+        return self.cycle_mean(self.friction_term)
+
+    def mean_rigid_friction_force(self) -> float:
+        """Cycle mean of the kinematic friction force on the rigid-body coordinate,
+        ``sum mu_i N_i r_i = T_p,f / R_p + T_g,f / R_g``, N."""
+        p = self.pair
+
+        def force(t):
+            tp, tg = self.friction_torques(t)
+            return tp / p.base_radius_pinion + tg / p.base_radius_gear
+
+        return self.cycle_mean(force)
+
+    def static_deflection(self) -> float:
+        """The static start of every time integration and exact transient, m:
+        ``delta_s = eps_mean + (N + f_mean) / k_mean``, the equilibrium of the
+        cycle-averaged DTE equation (mean static TE, mean load term N, mean kinematic
+        friction term f_mean, mean stiffness)."""
+        p = self.pair
+        return p.static_te.mean + (self.mean_load_term() + self.mean_friction_term()) / (
+            p.mean_stiffness
+        )
 
     def segments(self) -> list[tuple[float, float]]:
         """The smooth pieces ``(start, end)`` of the cycle, in phase."""
