@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._model.pair import GearPair
-from .errors import ParameterError, check_int
+from .errors import ParameterError, check_int, check_keys
 from .models import Model, Project, RigidBody, make_model, make_rigid_body
 from .solvers import DoPri5, Record, Solver, SteadyState, build_options, make_solver, options_dict
 
@@ -474,15 +474,7 @@ def by_name(spec: str | Analysis, **settings: Any) -> Analysis:
         return spec
     if isinstance(spec, str) and spec in _REGISTRY:
         cls = _REGISTRY[spec]
-        known = (
-            {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else set()
-        )
-        for key in settings:
-            if key not in known:
-                raise ParameterError(
-                    f"settings.{spec}.{key}",
-                    settings[key],
-                    f"a setting of {spec!r}: {sorted(known)}",
-                )
+        known = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else []
+        check_keys(f"settings.{spec}.{{key}}", settings, known, f"a setting of {spec!r}")
         return cls(**settings)
     raise ParameterError("sweep(analyses)", spec, f"an Analysis or one of {sorted(_REGISTRY)}")

@@ -11,7 +11,7 @@ import functools
 import inspect
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from numbers import Integral, Real
 from typing import Any, TypeVar
 
@@ -124,10 +124,38 @@ def checked_keywords(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def check_keys(field: str, given: Mapping[str, Any], allowed, what: str) -> None:
+    """Raise :class:`ParameterError` for the first key of ``given`` not in ``allowed``;
+    ``field`` may hold ``{key}`` (e.g. ``"settings.nltv.{key}"``)."""
+    for key, value in given.items():
+        if key not in allowed:
+            raise ParameterError(field.format(key=key), value, f"{what}: {sorted(allowed)}")
+
+
+def from_registry(spec: Any, registry: Mapping[str, type], base: type, field: str) -> Any:
+    """An option object from ``spec``: an instance of ``base`` as it is, a name of
+    ``registry`` (default options), or a mapping ``{"name": ..., **options}`` (the form of
+    a TOML table); anything else is a :class:`ParameterError` naming the allowed names."""
+    if isinstance(spec, base):
+        return spec
+    if isinstance(spec, str) and spec in registry:
+        return registry[spec]()
+    if isinstance(spec, Mapping) and spec.get("name") in registry:
+        import dataclasses
+
+        cls = registry[spec["name"]]
+        opts = {k: v for k, v in spec.items() if k != "name"}
+        check_keys(f"{field}.{{key}}", opts, [f.name for f in dataclasses.fields(cls)],
+                   f"an option of {cls.__name__}")  # fmt: skip
+        return cls(**opts)
+    raise ParameterError(
+        field, spec, f"a {base.__name__} object, one of {sorted(registry)} or a table with name"
+    )
+
+
 def reject_unknown(func: str, unknown: dict[str, object], allowed) -> None:
     """Raise :class:`ParameterError` naming the first unknown keyword argument of ``func``."""
-    for key, value in unknown.items():
-        raise ParameterError(f"{func}({key}=...)", value, f"one of the keywords {sorted(allowed)}")
+    check_keys(f"{func}({{key}}=...)", unknown, allowed, "one of the keywords")
 
 
 def check_int(field: str, value: object, *, lo: int) -> int:

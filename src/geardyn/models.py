@@ -54,7 +54,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from .errors import ParameterError, check_int, check_real
+from .errors import ParameterError, check_int, check_real, from_registry
 
 __all__ = [
     "Model",
@@ -261,18 +261,7 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
 def make_rigid_body(spec: str | RigidBody | Any, field: str = "rigid_body") -> RigidBody:
     """A rigid-body treatment from an object, a name (:data:`RIGID_BODIES`) or a mapping
     ``{"name": ..., **options}`` (as in a sweep file)."""
-    if isinstance(spec, RigidBody):
-        return spec
-    if isinstance(spec, str) and spec in RIGID_BODIES:
-        return RIGID_BODIES[spec]()
-    if isinstance(spec, dict) and spec.get("name") in RIGID_BODIES:
-        from .solvers import build_options
-
-        opts = {k: v for k, v in spec.items() if k != "name"}
-        return build_options(RIGID_BODIES[spec["name"]], opts, field)
-    raise ParameterError(
-        field, spec, f"one of {sorted(RIGID_BODIES)} or a Project/Filter/Ground object"
-    )
+    return from_registry(spec, RIGID_BODIES, RigidBody, field)
 
 
 def butterworth_coefficients(order: int) -> tuple[float, ...]:

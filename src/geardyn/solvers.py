@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from .errors import ParameterError, check_int, check_real
+from .errors import ParameterError, check_int, check_keys, check_real, from_registry
 
 __all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS", "make_solver"]
 
@@ -240,22 +240,11 @@ def options_dict(obj: Any) -> dict[str, Any]:
 
 def build_options(cls: type, options: Mapping[str, Any], field: str) -> Any:
     """``cls(**options)``, with an unknown option reported as a :class:`ParameterError`."""
-    known = [f.name for f in dataclasses.fields(cls)]
-    for key, value in options.items():
-        if key not in known:
-            raise ParameterError(f"{field}.{key}", value, f"an option of {cls.__name__}: {known}")
+    check_keys(f"{field}.{{key}}", options, [f.name for f in dataclasses.fields(cls)],
+               f"an option of {cls.__name__}")  # fmt: skip
     return cls(**options)
 
 
 def make_solver(spec: Solver | str | Mapping[str, Any], *, field: str = "solver") -> Solver:
     """A solver from an object, a name (:data:`SOLVERS`) or ``{"name": ..., **options}``."""
-    if isinstance(spec, Solver):
-        return spec
-    if isinstance(spec, str) and spec in SOLVERS:
-        return SOLVERS[spec]()
-    if isinstance(spec, Mapping) and spec.get("name") in SOLVERS:
-        opts = {k: v for k, v in spec.items() if k != "name"}
-        return build_options(SOLVERS[spec["name"]], opts, field)
-    raise ParameterError(
-        field, spec, f"a geardyn.solvers.Solver, one of {sorted(SOLVERS)} or a table with name"
-    )
+    return from_registry(spec, SOLVERS, Solver, field)

@@ -12,7 +12,7 @@ from typing import Any
 
 from .. import friction as _friction
 from .. import stiffness as _stiffness
-from ..errors import ConfigError, ParameterError, check_int, check_real
+from ..errors import ConfigError, ParameterError, check_int, check_keys, check_real
 from ..friction import Coulomb, FrictionLaw
 from ..stiffness import Rectangular, StiffnessModel
 from .transmission_error import StaticTE
@@ -253,13 +253,7 @@ class GearPair:
         values unless they are themselves in ``changes``.
         """
         names = _FIELD_NAMES
-        for key in changes:
-            if key not in names:
-                raise ParameterError(
-                    f"GearPair.replace({key}=...)",
-                    changes[key],
-                    f"a field of GearPair: {sorted(names)}",
-                )
+        check_keys("GearPair.replace({key}=...)", changes, names, "a field of GearPair")
         if changes.keys() <= _OPERATING.keys():
             # fields that feed no derivation: validate just them and the combined checks
             new = object.__new__(GearPair)
