@@ -14,11 +14,14 @@ Parameter studies
 Time integration (LTV and NLTV models, compiled batched engine)
     :func:`simulate`, :func:`simulate_many`, :class:`Trajectory`, :func:`l_delta`,
     :mod:`geardyn.models`, :mod:`geardyn.solvers`
+Saved data (NetCDF, Zarr)
+    ``to_dataset()`` / ``from_dataset()`` of the results, :mod:`geardyn.datasets`
+    (the categorical encoding of statuses and kinds, the attributes of every file)
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import analyses, friction, models, plots, solvers, stiffness
+from . import analyses, datasets, friction, models, plots, solvers, stiffness
 from ._engine.simulation import simulate, simulate_many
 from ._engine.trajectory import Trajectory, l_delta
 from ._hb.hbm import HarmonicBalance, harmonic_balance
@@ -61,6 +64,7 @@ __all__ = [
     "sweep",
     "open_sweep",
     "analyses",
+    "datasets",
     "Status",
     "floquet",
     "floquet_many",

@@ -50,11 +50,12 @@ class Variable:
         ``"float64"``; ``"status"`` for a :class:`~geardyn.status.Status`; ``"code"`` for
         another categorical value with names ``categories``. Categorical values are
         stored as int8 codes (-1: not computed yet) with CF ``flag_values`` /
-        ``flag_meanings`` attributes.
+        ``flag_meanings`` attributes (:mod:`geardyn.datasets`).
     units : str
-        Units (CF style, e.g. ``"m"``, ``"Hz"``, ``"dB"``, ``"1"``).
+        Units (CF style, e.g. ``"m"``, ``"Hz"``, ``"dB"``, ``"1"``); categorical
+        variables get ``"1"``.
     description : str
-        Long name.
+        Long name (the ``long_name`` attribute).
     extra_dims : tuple of (name, values)
         Dimensions beyond the sweep axes, e.g. ``(("harmonic", [0, 1, 2, 3]),)``.
     categories : tuple of str

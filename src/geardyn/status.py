@@ -1,7 +1,8 @@
 """Per-run status codes.
 
 A numerical failure is never a silent NaN or an exception that stops a sweep: every
-run returns one of these, with a message saying what to try.
+run returns one of these, with a message saying what to try. Files store statuses as
+codes in the order of the members (see :mod:`geardyn.datasets`).
 """
 
 from __future__ import annotations
