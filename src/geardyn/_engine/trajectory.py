@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import datasets
 from .._model.mesh import Contact, MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
@@ -331,27 +332,52 @@ class Trajectory:
         import xarray as xr
 
         ev = self.events
+        if getattr(getattr(self.model, "rigid_body", None), "name", "") == "ground":
+            extra = ("rigid-body coordinate s", "m")
+        else:
+            extra = ("unfiltered rigid-body velocity (rigid_body='filter'; else 0)", "m/s")
+        mode = "friction mode {} the event (+1/-1 sliding, 0 held at V_s = 0)"
         ds = xr.Dataset(
             {
-                "delta": (("time",), self.delta, {"units": "m", "long_name": "DTE"}),
-                "ddelta": (("time",), self.ddelta, {"units": "m/s"}),
-                "rigid_velocity": (("time",), self.rigid_velocity, {"units": "m/s"}),
-                "rigid_extra": (("time",), self.rigid_extra),
-                "phase": (("time",), self.phase, {"units": "1"}),
-                "mu": (("time", "tooth_pair"), self.mu, {"units": "1"}),
-                "cycle_max": (("cycle",), self.cycle_max, {"units": "m"}),
-                "cycle_min": (("cycle",), self.cycle_min, {"units": "m"}),
-                "event_time": (("event",), ev[:, 0], {"units": "s"}),
-                "event_pair": (("event",), ev[:, 1]),
-                "event_old_mode": (("event",), ev[:, 2]),
-                "event_new_mode": (("event",), ev[:, 3]),
+                "delta": (("time",), self.delta, _meta("m", "dynamic transmission error")),
+                "ddelta": (("time",), self.ddelta, _meta("m/s", "rate of the DTE")),
+                "rigid_velocity": (
+                    ("time",),
+                    self.rigid_velocity,
+                    _meta("m/s", "rigid-body velocity in the sliding velocity"),
+                ),
+                "rigid_extra": (("time",), self.rigid_extra, _meta(extra[1], extra[0])),
+                "phase": (("time",), self.phase, _meta("1", "mesh phase t / t_c (mod 1)")),
+                "mu": (("time", "tooth_pair"), self.mu, _meta("1", "friction coefficient")),
+                "cycle_max": (("cycle",), self.cycle_max, _meta("m", "largest delta of the cycle")),
+                "cycle_min": (
+                    ("cycle",),
+                    self.cycle_min,
+                    _meta("m", "smallest delta of the cycle"),
+                ),
+                "event_time": (("event",), ev[:, 0], _meta("s", "time of the friction event")),
+                "event_pair": (
+                    ("event",),
+                    ev[:, 1],
+                    _meta("1", "tooth pair of the event (0: pair 1, 1: pair 2)"),
+                ),
+                "event_old_mode": (("event",), ev[:, 2], _meta("1", mode.format("before"))),
+                "event_new_mode": (("event",), ev[:, 3], _meta("1", mode.format("after"))),
             },
             coords={
-                "time": ("time", self.time, {"units": "s"}),
-                "tooth_pair": [1, 2],
-                "cycle": np.arange(self.cycle_max.size),
+                "time": ("time", self.time, _meta("s", "time")),
+                "tooth_pair": ("tooth_pair", [1, 2], _meta("1", "tooth pair")),
+                "cycle": (
+                    "cycle",
+                    np.arange(self.cycle_max.size),
+                    _meta("1", "mesh cycle of the run"),
+                ),
             },
             attrs={
+                **datasets.global_attrs(
+                    f"geardyn time integration ({self.model.label})",
+                    "geardyn.Trajectory.to_dataset()",
+                ),
                 "geardyn_result": "Trajectory",
                 "pair": self.pair.to_json(),
                 "model": self.model.label,
@@ -416,6 +442,10 @@ class Trajectory:
             final_state=np.asarray(json.loads(a["final_state_json"]), dtype=float),
             settings=json.loads(a["settings_json"]),
         )
+
+
+def _meta(units: str, long_name: str) -> dict[str, str]:
+    return {"units": units, "long_name": long_name}
 
 
 def _model_dict(model: Model) -> dict[str, Any]:

@@ -78,7 +78,13 @@ class HarmonicBalance(DatasetIO):
         "sin": ("frequency", "harmonic"),
         "status": ("frequency",),
     }
-    _UNITS: ClassVar = {"frequencies": "Hz", "cos": "m", "sin": "m"}
+    _UNITS: ClassVar = {"frequencies": "Hz", "cos": "m", "sin": "m", "status": "1"}
+    _LONG_NAMES: ClassVar = {
+        "frequencies": "tooth-mesh frequency",
+        "cos": "cosine coefficients of delta (index 0: mean)",
+        "sin": "sine coefficients of delta",
+        "status": "harmonic-balance status",
+    }
 
     frequencies: NDArray[np.float64]
     cos: NDArray[np.float64]

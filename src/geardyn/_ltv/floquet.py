@@ -120,6 +120,11 @@ class FloquetResult(DatasetIO):
     """
 
     _DIMS: ClassVar = {"multipliers": ("multiplier",), "monodromy": ("state", "state_col")}
+    _UNITS: ClassVar = {"multipliers": "1", "monodromy": "[[1, s], [s-1, 1]]"}
+    _LONG_NAMES: ClassVar = {
+        "multipliers": "Floquet multipliers (eigenvalues of the monodromy matrix)",
+        "monodromy": "monodromy matrix over one mesh cycle, state (delta, d delta/dt)",
+    }
 
     multipliers: NDArray[np.complex128]
     spectral_radius: float
@@ -193,6 +198,14 @@ class PeriodicResponse(DatasetIO):
         "sin": "m",
         "amplitudes": "m",
     }
+    _LONG_NAMES: ClassVar = {
+        "time": "time in the mesh cycle",
+        "delta": "dynamic transmission error",
+        "delta_dot": "rate of the dynamic transmission error",
+        "cos": "cosine coefficients of delta (index 0: mean)",
+        "sin": "sine coefficients of delta",
+        "amplitudes": "harmonic amplitudes of delta (index 0: mean)",
+    }
     _NESTED: ClassVar = {"floquet": FloquetResult}
 
     time: NDArray[np.float64]
@@ -247,6 +260,11 @@ class LTVResponse(DatasetIO):
 
     _DIMS: ClassVar = {"time": ("time",), "delta": ("time",), "delta_dot": ("time",)}
     _UNITS: ClassVar = {"time": "s", "delta": "m", "delta_dot": "m/s"}
+    _LONG_NAMES: ClassVar = {
+        "time": "time",
+        "delta": "dynamic transmission error",
+        "delta_dot": "rate of the dynamic transmission error",
+    }
     _NESTED: ClassVar = {"floquet": FloquetResult}
 
     time: NDArray[np.float64]
@@ -722,7 +740,23 @@ class FloquetBatch(DatasetIO):
         "determinant": ("pair",),
         "mesh_frequency_hz": ("pair",),
     }
-    _UNITS: ClassVar = {"mesh_frequency_hz": "Hz"}
+    _UNITS: ClassVar = {
+        "spectral_radius": "1",
+        "multipliers": "1",
+        "kind_code": "1",
+        "trace": "1",
+        "determinant": "1",
+        "mesh_frequency_hz": "Hz",
+    }
+    _LONG_NAMES: ClassVar = {
+        "spectral_radius": "largest |Floquet multiplier|",
+        "multipliers": "Floquet multipliers, larger modulus first",
+        "kind_code": "Floquet kind",
+        "trace": "trace of the monodromy matrix",
+        "determinant": "determinant of the monodromy matrix",
+        "mesh_frequency_hz": "tooth-mesh frequency",
+    }
+    _CODES: ClassVar = {"kind_code": KIND_NAMES}
 
     spectral_radius: NDArray[np.float64]
     multipliers: NDArray[np.complex128]
@@ -823,8 +857,25 @@ class PeriodicBatch(DatasetIO):
         "delta_min": "m",
         "cos": "m",
         "sin": "m",
+        "spectral_radius": "1",
+        "kind_code": "1",
+        "status": "1",
         "mesh_frequency_hz": "Hz",
+        "initial_state": "[m, m/s]",
     }
+    _LONG_NAMES: ClassVar = {
+        "peak_to_peak": "peak-to-peak dynamic transmission error of the periodic solution",
+        "delta_max": "largest delta over the mesh cycle",
+        "delta_min": "smallest delta over the mesh cycle",
+        "cos": "cosine coefficients of delta (index 0: mean)",
+        "sin": "sine coefficients of delta",
+        "spectral_radius": "largest |Floquet multiplier|",
+        "kind_code": "Floquet kind",
+        "status": "periodic solution status",
+        "mesh_frequency_hz": "tooth-mesh frequency",
+        "initial_state": "periodic state at t = 0: delta and its rate",
+    }
+    _CODES: ClassVar = {"kind_code": KIND_NAMES}
 
     peak_to_peak: NDArray[np.float64]
     delta_max: NDArray[np.float64]

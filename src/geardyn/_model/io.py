@@ -1,10 +1,16 @@
 """Saving result objects as ``xarray.Dataset`` (NetCDF-safe) and reading them back.
 
 Result classes inherit :class:`DatasetIO` and name the dimensions of their array fields in
-``_DIMS``. Arrays become data variables (complex ones as ``<name>_real`` / ``<name>_imag``,
-string arrays as int8 codes with ``flag_meanings``), nested results get a ``<field>__``
-prefix, and scalars go both into readable attributes and into one JSON attribute that
+``_DIMS``, their units in ``_UNITS`` and their long names in ``_LONG_NAMES``. Arrays become
+data variables (complex ones as ``<name>_real`` / ``<name>_imag``), categorical arrays
+(names in ``_CATEGORIES``: string arrays, and integer code arrays such as ``kind_code``) use
+the one encoding of :mod:`geardyn.datasets`, nested results get a ``<field>__`` prefix, and
+scalars go both into readable attributes and into one JSON attribute that
 :meth:`DatasetIO.from_dataset` reads back exactly.
+
+Reading decodes categorical arrays by the file's ``flag_values`` / ``flag_meanings``, so
+files written before the encoding was unified (string arrays coded in sorted order, code
+arrays without attributes) read back the same.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .. import datasets
 from ..errors import ParameterError
 from ..status import Status
 
@@ -29,8 +36,14 @@ class DatasetIO:
 
     #: dimensions of every array field (all other fields are scalars or nested results)
     _DIMS: ClassVar[dict[str, tuple[str, ...]]] = {}
-    #: units of array fields (NetCDF ``units`` attribute)
+    #: units of array fields (NetCDF ``units`` attribute; "1" if dimensionless)
     _UNITS: ClassVar[dict[str, str]] = {}
+    #: long names of array fields (NetCDF ``long_name`` attribute)
+    _LONG_NAMES: ClassVar[dict[str, str]] = {}
+    #: categories of string array fields (saved as codes, read back as names)
+    _CATEGORIES: ClassVar[dict[str, tuple[str, ...]]] = {"status": datasets.STATUS_NAMES}
+    #: categories of integer array fields that index them (e.g. ``kind_code``)
+    _CODES: ClassVar[dict[str, tuple[str, ...]]] = {}
     #: classes of fields that are results themselves
     _NESTED: ClassVar[dict[str, type]] = {}
 
@@ -41,8 +54,13 @@ class DatasetIO:
         """
         import xarray as xr
 
+        name = type(self).__name__
+        title = (type(self).__doc__ or name).strip().splitlines()[0].rstrip(".")
         data: dict[str, Any] = {}
-        attrs: dict[str, Any] = {_RESULT: type(self).__name__}
+        attrs: dict[str, Any] = {
+            **datasets.global_attrs(title, f"geardyn.{name}.to_dataset()"),
+            _RESULT: name,
+        }
         _flatten(self, "", data, attrs)
         return xr.Dataset(data, attrs=attrs)
 
@@ -75,16 +93,19 @@ def _flatten(obj: DatasetIO, prefix: str, data: dict, attrs: dict) -> None:
         if f.name in obj._DIMS:
             dims = tuple(prefix + d for d in obj._DIMS[f.name])
             a = np.asarray(value)
-            units = obj._UNITS.get(f.name)
-            meta = {"units": units} if units else {}
-            if np.iscomplexobj(a):
-                data[key + "_real"] = (dims, a.real, meta)
-                data[key + "_imag"] = (dims, a.imag, meta)
+            long_name = obj._LONG_NAMES.get(f.name, "")
+            meta = {"units": obj._UNITS.get(f.name, ""), "long_name": long_name}
+            if f.name in obj._CODES:
+                cats = obj._CODES[f.name]
+                codes, enc = datasets.encode(np.asarray(cats)[a], cats)
+                data[key] = (dims, codes, {**meta, **enc})
             elif a.dtype.kind in "US":
-                names = sorted({str(v) for v in a.ravel()})
-                codes = np.searchsorted(names, a.astype(str)).astype(np.int8)
-                data[key] = (dims, codes, {"flag_values": list(range(len(names))),
-                                           "flag_meanings": " ".join(names)})  # fmt: skip
+                codes, enc = datasets.encode(a, obj._CATEGORIES[f.name])
+                data[key] = (dims, codes, {**meta, **enc})
+            elif np.iscomplexobj(a):
+                for part, x, text in (("real", a.real, "real"), ("imag", a.imag, "imaginary")):
+                    data[f"{key}_{part}"] = (dims, x, {**meta, "long_name": f"{long_name} "
+                                                       f"({text} part)"})  # fmt: skip
             else:
                 data[key] = (dims, a, meta)
             continue
@@ -110,9 +131,12 @@ def _build(cls, ds, prefix: str):
         if f.name in cls._DIMS:
             if key + "_real" in ds:
                 kwargs[f.name] = ds[key + "_real"].values + 1j * ds[key + "_imag"].values
-            elif "flag_meanings" in ds[key].attrs:
-                names = np.asarray(ds[key].attrs["flag_meanings"].split(" "))
-                kwargs[f.name] = names[ds[key].values.astype(int)]
+            elif datasets.is_categorical(ds[key].attrs):
+                names = datasets.decode(ds[key])  # by the file's own flag_meanings
+                if f.name in cls._CODES:  # names to this version's codes
+                    kwargs[f.name], _ = datasets.encode(names, cls._CODES[f.name])
+                else:
+                    kwargs[f.name] = names
             else:
                 kwargs[f.name] = ds[key].values
         elif f.name in scalars:
