@@ -25,9 +25,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import analyses as _analyses
+from .. import datasets
 from .._model.pair import GearPair
 from ..errors import ParameterError, check_int, check_memory
-from ..status import Status
 from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -37,8 +37,8 @@ __all__ = ["sweep", "open_sweep"]
 
 _DONE_GROUP = "_geardyn"
 _DONE_ARRAY = "block_done"
-_NOT_COMPUTED = -1
-_STATUS_NAMES = tuple(s.value for s in Status)
+_NOT_COMPUTED = datasets.MISSING
+_STATUS_NAMES = datasets.STATUS_NAMES
 _STATUS_RANK = {
     s: i for i, s in enumerate(("ok", "unstable", "not_converged", "diverged", "failed"))
 }
@@ -154,7 +154,7 @@ def open_sweep(store: str | Path) -> xr.Dataset:
     ds.attrs["completed_points"] = int(mask.sum())
     for name, var in ds.data_vars.items():
         m = xr.DataArray(mask, dims=dims)
-        fill = _NOT_COMPUTED if var.attrs.get("geardyn_categorical") else np.nan
+        fill = _NOT_COMPUTED if datasets.is_categorical(var.attrs) else np.nan
         ds[name] = var.where(m, fill).astype(var.dtype)
     return _decode(ds)
 
@@ -231,15 +231,10 @@ class _Layout:
             shape = grid.shape + tuple(len(v) for _, v in var.extra_dims)
             chunks = self.chunks + tuple(len(v) for _, v in var.extra_dims)
             for d, v in var.extra_dims:
-                coords[d] = (d, np.asarray(v))
+                coords[d] = (d, np.asarray(v), {"units": "1", "long_name": d.replace("_", " ")})
             attrs = {"units": var.units, "long_name": var.description}
             if var.dtype in ("status", "code"):
-                cats = self.categories(var)
-                attrs.update(
-                    flag_values=list(range(len(cats))),
-                    flag_meanings=" ".join(cats),
-                    geardyn_categorical=1,
-                )
+                attrs.update(datasets.code_attrs(self.categories(var)))
                 fill, dtype = _NOT_COMPUTED, np.int8
             else:
                 fill, dtype = np.nan, np.float64
@@ -251,8 +246,7 @@ class _Layout:
             data[name] = (dims, arr, attrs)
         spec = self.spec()
         attrs = {
-            "title": "geardyn parameter sweep",
-            "geardyn_version": spec["geardyn_version"],
+            **datasets.global_attrs("geardyn parameter sweep", "geardyn.sweep"),
             "pair": json.dumps(spec["pair"], sort_keys=True),
             "analyses": json.dumps(spec["analyses"], sort_keys=True),
             "sweep_axes": json.dumps(list(grid.dims)),
@@ -398,30 +392,14 @@ def _encode(layout: _Layout, block: dict[str, np.ndarray]) -> dict[str, np.ndarr
     for name, arr in block.items():
         var = layout.variables[name]
         if var.dtype in ("status", "code"):
-            cats = layout.categories(var)
-            lut = {c: i for i, c in enumerate(cats)}
-            flat = [lut.get(v, _NOT_COMPUTED) for v in np.asarray(arr).ravel().tolist()]
-            enc[name] = np.asarray(flat, dtype=np.int8).reshape(np.shape(arr))
+            enc[name], _ = datasets.encode(arr, layout.categories(var))
         else:
             enc[name] = np.asarray(arr, dtype=np.float64)
     return enc
 
 
 def _decode(ds: xr.Dataset) -> xr.Dataset:
-    ds = ds.copy()
-    for name, var in ds.data_vars.items():
-        if var.attrs.get("geardyn_categorical"):
-            cats = np.array(str(var.attrs["flag_meanings"]).split(" ") + ["pending"], dtype=object)
-            codes = var.values.astype(np.int64)
-            codes = np.where(codes < 0, len(cats) - 1, codes)
-            attrs = {
-                k: v
-                for k, v in var.attrs.items()
-                if k not in ("flag_values", "flag_meanings", "geardyn_categorical")
-            }
-            attrs["categories"] = " ".join(cats[:-1])
-            ds[name] = (var.dims, cats[codes].astype(str), attrs)
-    return ds
+    return datasets.decode_dataset(ds, missing="pending")
 
 
 # ---------------------------------------------------------------------------
@@ -551,6 +529,20 @@ def _run_memory(layout: _Layout, client, progress: bool) -> xr.Dataset:
     return _decode(ds)
 
 
+def _zarr_encoding(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
+    """Zarr format 3 keeps the CF ``_FillValue`` apart from the array's own fill value:
+    set the latter to MISSING too, so that blocks not written yet read as not computed."""
+    import zarr
+
+    if int(zarr.__version__.split(".")[0]) < 3:  # pragma: no cover - format 2: _FillValue is it
+        return {}
+    return {
+        name: {"fill_value": np.int8(_NOT_COMPUTED)}
+        for name, var in ds.data_vars.items()
+        if datasets.is_categorical(var.attrs)
+    }
+
+
 def _run_store(layout: _Layout, path: Path, client, progress: bool, overwrite: bool):
     import zarr
 
@@ -573,7 +565,9 @@ def _run_store(layout: _Layout, path: Path, client, progress: bool, overwrite: b
 
             shutil.rmtree(path)
     if not path.exists():
-        layout.template(lazy=True).to_zarr(path, mode="w", compute=False, consolidated=False)
+        template = layout.template(lazy=True)
+        template.to_zarr(path, mode="w", compute=False, consolidated=False,
+                         encoding=_zarr_encoding(template))  # fmt: skip
         root = zarr.open_group(str(path), mode="a")
         grp = root.require_group(_DONE_GROUP)
         grp.create_array(
