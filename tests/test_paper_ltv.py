@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from geardyn.datasets import decode
 from geardyn.paper import available, run_figure
 
 
@@ -41,7 +42,7 @@ def test_fig03_peaks_where_the_paper_says(figures):
     data, caption, _ = figures[3]
     f = data.f_exact.values
     amp = data.exact_amplitude.values
-    ok = data.exact_status.values == 0
+    ok = decode(data.exact_status) == "ok"
     for h, target, band in (
         (1, 5600, (4500, 7000)),
         (2, 2800, (2300, 3300)),

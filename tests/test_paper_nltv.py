@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from geardyn.datasets import decode
 from geardyn.paper import available, run_figure
-from geardyn.paper._ltv_common import STATUS_CODES
 
 NUMBERS = (7, 8, 9, 11, 12, 13, 14)
 
@@ -62,7 +62,7 @@ def test_fig09_friction_alone_is_a_minor_excitation(figures):
     response to friction alone is a small fraction of the full response."""
     d, _, _ = figures[9]
     assert d.p2p_friction < 0.3 * d.p2p_all
-    assert int(d.status_all) == STATUS_CODES["ok"] == int(d.status_friction)
+    assert decode(d.status_all) == "ok" == decode(d.status_friction)
 
 
 def test_fig11_12_ltv_and_nltv_nearly_equal(figures):
@@ -74,7 +74,7 @@ def test_fig11_12_ltv_and_nltv_nearly_equal(figures):
     for rb in ("filter", "ground"):
         assert abs(float(d[f"p2p_steady_nltv_{rb}"] / d.p2p_steady_nltv_project) - 1) < 0.01
     d11, caption11, _ = figures[11]
-    assert int(d11.status_ltv) == STATUS_CODES["ok"]
+    assert decode(d11.status_ltv) == "ok"
     assert "resonance" in caption11
 
 
@@ -85,7 +85,7 @@ def test_fig13_14_friction_stabilises_saddle_node_point(figures):
     d13, c13, _ = figures[13]
     d14, c14, _ = figures[14]
     assert float(d13.spectral_radius) > 1.0
-    assert int(d13.status_ltv) == STATUS_CODES["diverged"]
-    assert int(d14.status_nltv) == STATUS_CODES["ok"]
+    assert decode(d13.status_ltv) == "diverged"
+    assert decode(d14.status_nltv) == "ok"
     assert float(d14.line_ratio_correlation) > 0.9
     assert "1.473" in c13

@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._ltv.floquet import KIND_NAMES, Zone, ltv_response
+from .._ltv.floquet import Zone, ltv_response
 from .._model.pair import GearPair
 from ..status import Status
-
-#: integer codes for statuses stored in the NetCDF files (numeric variables only)
-STATUS_CODES = {s.value: i for i, s in enumerate(Status)}
-STATUS_ATTR = ", ".join(f"{i}: {s}" for s, i in STATUS_CODES.items())
-KIND_ATTR = ", ".join(f"{i}: {k}" for i, k in enumerate(KIND_NAMES))
+from ._data import kind_var, var
 
 
 def at(pair: GearPair, f_mesh: float, **changes) -> GearPair:
@@ -61,11 +57,10 @@ def zones_arrays(zones: list[Zone]) -> dict[str, tuple]:
     """Zones as numeric NetCDF variables."""
     lo = np.array([z.lo for z in zones], dtype=float)
     hi = np.array([z.hi for z in zones], dtype=float)
-    kind = np.array([KIND_NAMES.index(z.kind) for z in zones], dtype=np.int32)
     return {
-        "zone_lo": (("zone",), lo, {"units": "Hz"}),
-        "zone_hi": (("zone",), hi, {"units": "Hz"}),
-        "zone_kind": (("zone",), kind, {"codes": KIND_ATTR}),
+        "zone_lo": var(("zone",), lo, "Hz", "lower edge of the Floquet instability zone"),
+        "zone_hi": var(("zone",), hi, "Hz", "upper edge of the Floquet instability zone"),
+        "zone_kind": kind_var(("zone",), [z.kind for z in zones], "Floquet kind of the zone"),
     }
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .. import analyses
+from .. import analyses, datasets
 
 #: time-integration settings of the map figures: at most 300 mesh cycles per point,
 #: stopping at steady state (successive cycles agree to 1e-6)
@@ -29,23 +29,10 @@ def time_analyses(cycles: int = CYCLES) -> list[analyses.Analysis]:
     ]
 
 
-def status_codes(ds: xr.Dataset, name: str) -> tuple[np.ndarray, str]:
-    """A categorical variable of a sweep as int codes (NetCDF3 has no strings) + legend."""
-    vals = np.asarray(ds[name].values).astype(str)
-    cats = sorted(set(vals.ravel().tolist()))
-    codes = np.zeros(vals.shape, dtype=np.int32)
-    for i, c in enumerate(cats):
-        codes[vals == c] = i
-    return codes, ", ".join(f"{i}: {c}" for i, c in enumerate(cats))
-
-
 def for_netcdf(ds: xr.Dataset) -> xr.Dataset:
-    """Replace the string variables of a sweep dataset by int codes with a legend."""
-    out = ds.copy()
-    for name in list(out.data_vars):
-        if out[name].dtype.kind in "USO":
-            codes, legend = status_codes(ds, name)
-            out[name] = (ds[name].dims, codes, {**ds[name].attrs, "codes": legend})
+    """A sweep dataset ready for NetCDF3 (no strings): its categorical variables back to
+    the codes of :mod:`geardyn.datasets` ("pending" points missing), attributes as text."""
+    out = datasets.encode_dataset(ds, missing="pending")
     for k, v in list(out.attrs.items()):
         if not isinstance(v, str | int | float):
             out.attrs[k] = str(v)

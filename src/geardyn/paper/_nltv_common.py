@@ -12,11 +12,9 @@ from .._model.pair import GearPair
 from .._model.transmission_error import StaticTE
 from ..friction import Coulomb
 from ..solvers import DoPri5, Record, SteadyState
-from ._ltv_common import STATUS_ATTR, STATUS_CODES
+from ._data import status_var, var
 
 __all__ = [
-    "STATUS_ATTR",
-    "STATUS_CODES",
     "BASE",
     "fig11_pair",
     "fig13_pair",
@@ -101,11 +99,12 @@ def line_ratios(tr: Trajectory, cycles: int, orders: int = 12) -> np.ndarray:
 
 def trajectory_vars(tr: Trajectory, tag: str, dim: str) -> dict[str, tuple]:
     """Numeric NetCDF variables of one recorded trajectory."""
+    model = tag.upper()
     return {
-        f"time_{tag}": ((dim,), tr.time, {"units": "s"}),
-        f"delta_{tag}": ((dim,), tr.delta, {"units": "m"}),
-        f"ddelta_{tag}": ((dim,), tr.ddelta, {"units": "m/s"}),
-        f"mu_{tag}": ((dim, "tooth_pair"), tr.mu, {"units": "1"}),
-        f"status_{tag}": ((), STATUS_CODES[str(tr.status)], {"codes": STATUS_ATTR}),
-        f"cycles_{tag}": ((), tr.cycles),
+        f"time_{tag}": var((dim,), tr.time, "s", f"sample time, {model} run"),
+        f"delta_{tag}": var((dim,), tr.delta, "m", f"dynamic transmission error, {model} run"),
+        f"ddelta_{tag}": var((dim,), tr.ddelta, "m/s", f"rate of the DTE, {model} run"),
+        f"mu_{tag}": var((dim, "tooth_pair"), tr.mu, "1", f"friction coefficient, {model} run"),
+        f"status_{tag}": status_var((), tr.status, f"status of the {model} run"),
+        f"cycles_{tag}": var((), tr.cycles, "1", f"mesh cycles integrated, {model} run"),
     }

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import datasets
 from ..errors import ParameterError
 
 _NAME = re.compile(r"^fig(\d\d)$")
@@ -97,6 +98,8 @@ def run_figure(number: int, out_dir: str | Path, *, quick: bool = False) -> dict
     }
     result.figure.savefig(paths["png"], dpi=130)
     data = result.data
+    data.attrs.update(datasets.global_attrs(f"Figure {number}: {mod.SPEC.title}",
+                                            f"geardyn.paper.fig{number:02d}"))  # fmt: skip
     data.attrs["caption"] = result.caption
     data.to_netcdf(paths["data"], engine="scipy")
     caption = result.caption + ("\n(quick settings: coarser grids)" if quick else "")

@@ -8,6 +8,7 @@ import xarray as xr
 from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
 from ..plots import mesh_plot
+from ._data import TOOTH_PAIR, var
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -30,17 +31,20 @@ def build(quick: bool = False) -> FigureOutput:
     mu = cyc.friction_coefficients(t)
     data = xr.Dataset(
         {
-            "load": (("time", "tooth_pair"), c.load, {"units": "N"}),
-            "stiffness": (("time",), cyc.stiffness(t), {"units": "N/m"}),
-            "mu": (("time", "tooth_pair"), mu, {"units": "1"}),
-            "friction_torque_pinion": (
+            "load": var(("time", "tooth_pair"), c.load, "N", "quasi-static normal load"),
+            "stiffness": var(("time",), cyc.stiffness(t), "N/m", "mesh stiffness"),
+            "mu": var(("time", "tooth_pair"), mu, "1", "friction coefficient"),
+            "friction_torque_pinion": var(
                 ("time", "tooth_pair"),
                 mu * c.load * c.xi_p,
-                {"units": "N m"},
+                "N m",
+                "pinion friction torque mu_i N_i xi_p,i",
             ),
-            "sliding_velocity": (("time", "tooth_pair"), c.sliding_velocity, {"units": "m/s"}),
+            "sliding_velocity": var(
+                ("time", "tooth_pair"), c.sliding_velocity, "m/s", "kinematic sliding velocity V_s"
+            ),
         },
-        coords={"time": ("time", t, {"units": "s"}), "tooth_pair": [1, 2]},
+        coords={"time": var("time", t, "s", "time in the mesh cycle"), "tooth_pair": TOOTH_PAIR},
         attrs={"t_a_s": cyc.t_a, "t_b_s": cyc.t_b, "t_c_s": cyc.t_c, "pair": pair.to_json()},
     )
     caption = (

@@ -9,13 +9,8 @@ from .._hb.hbm import harmonic_balance
 from .._ltv.floquet import floquet_zones, periodic_many
 from .._model.pair import GearPair
 from ..plots import harmonic_balance_plot
-from ._ltv_common import (
-    STATUS_ATTR,
-    STATUS_CODES,
-    at,
-    peak,
-    zones_arrays,
-)
+from ._data import status_var, var
+from ._ltv_common import at, peak, zones_arrays
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -47,7 +42,7 @@ def _integrated_points(pair, f_pts):
         if r.status == "ok":
             pts[i] = r.spectrum(cycles=4).at_orders([0, 1, 2, 3])
     cyc = np.array([r.cycles for r in runs], dtype=np.int64)
-    st = np.array([STATUS_CODES[r.status.value] for r in runs], dtype=np.int32)
+    st = [r.status for r in runs]
     return pts, cyc, st
 
 
@@ -90,22 +85,25 @@ def build(quick: bool = False) -> FigureOutput:
     )
     data = xr.Dataset(
         {
-            "hbm_amplitude": (("f_hbm", "harmonic"), hb.amplitudes, {"units": "m",
-                              "method": "paper 3-harmonic balance, eq. 16"}),
-            "exact_amplitude": (("f_exact", "harmonic"), ex_amp, {"units": "m"}),
-            "exact_status": (("f_exact",), np.array([STATUS_CODES[s] for s in ex.status],
-                             dtype=np.int32), {"codes": STATUS_ATTR}),
-            "exact_spectral_radius": (("f_exact",), ex.spectral_radius),
-            "points_amplitude": (("f_points", "harmonic"), pts, {"units": "m"}),
-            "points_cycles": (("f_points",), cyc),
-            "points_status": (("f_points",), st, {"codes": STATUS_ATTR}),
+            "hbm_amplitude": var(("f_hbm", "harmonic"), hb.amplitudes, "m",
+                                 "harmonic amplitude of delta, 3-harmonic balance",
+                                 method="paper 3-harmonic balance, eq. 16"),
+            "exact_amplitude": var(("f_exact", "harmonic"), ex_amp, "m",
+                                   "harmonic amplitude of delta, exact periodic solution"),
+            "exact_status": status_var(("f_exact",), ex.status, "exact periodic solution status"),
+            "exact_spectral_radius": var(("f_exact",), ex.spectral_radius, "1",
+                                         "largest |Floquet multiplier|"),
+            "points_amplitude": var(("f_points", "harmonic"), pts, "m",
+                                    "harmonic amplitude of delta, time integration"),
+            "points_cycles": var(("f_points",), cyc, "1", "mesh cycles integrated"),
+            "points_status": status_var(("f_points",), st, "time integration status"),
             **zones_arrays(zones),
         },
         coords={
-            "f_hbm": ("f_hbm", f_hbm, {"units": "Hz"}),
-            "f_exact": ("f_exact", f_ex, {"units": "Hz"}),
-            "f_points": ("f_points", f_pts, {"units": "Hz"}),
-            "harmonic": [0, 1, 2, 3],
+            "f_hbm": var("f_hbm", f_hbm, "Hz", "mesh frequency (harmonic balance)"),
+            "f_exact": var("f_exact", f_ex, "Hz", "mesh frequency (exact solution)"),
+            "f_points": var("f_points", f_pts, "Hz", "mesh frequency (time integration)"),
+            "harmonic": var("harmonic", [0, 1, 2, 3], "1", "harmonic order (0: mean)"),
         },
         attrs={"pair": pair.to_json()},
     )  # fmt: skip

@@ -9,6 +9,7 @@ from .._hb.subharmonic import subharmonic_determinant
 from .._ltv.floquet import floquet_zones
 from .._model.pair import GearPair
 from ..plots import subharmonic_plot
+from ._data import var
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -80,14 +81,19 @@ def build(quick: bool = False) -> FigureOutput:
             lo[i, j], hi[i, j] = zz.lo, zz.hi
     data = xr.Dataset(
         {
-            "det_derived": (("zeta", "frequency"), np.array([d.determinant for d in dets]),
-                            {"units": "1", "normalisation": "prod (k0 + m nu^2 w^2)^2"}),
-            "det_printed": (("zeta", "frequency"), np.array([d.determinant for d in printed]),
-                            {"units": "1", "form": "eq. 20 as printed"}),
-            "floquet_zone_lo": (("zeta", "zone"), lo, {"units": "Hz"}),
-            "floquet_zone_hi": (("zeta", "zone"), hi, {"units": "Hz"}),
+            "det_derived": var(("zeta", "frequency"), np.array([d.determinant for d in dets]),
+                               "1", "normalised det K_u, 2-term sub-harmonic balance (derived)",
+                               normalisation="prod (k0 + m nu^2 w^2)^2"),
+            "det_printed": var(("zeta", "frequency"), np.array([d.determinant for d in printed]),
+                               "1", "normalised det K_u, eq. 20 as printed",
+                               form="eq. 20 as printed"),
+            "floquet_zone_lo": var(("zeta", "zone"), lo, "Hz",
+                                   "lower edge of the exact period-doubling zone"),
+            "floquet_zone_hi": var(("zeta", "zone"), hi, "Hz",
+                                   "upper edge of the exact period-doubling zone"),
         },
-        coords={"zeta": list(ZETAS), "frequency": ("frequency", f, {"units": "Hz"})},
+        coords={"zeta": var("zeta", list(ZETAS), "1", "damping ratio"),
+                "frequency": var("frequency", f, "Hz", "mesh frequency")},
         attrs={"pair": base.to_json(), "terms": 2, "parameter_harmonics": 3},
     )  # fmt: skip
     lines = []

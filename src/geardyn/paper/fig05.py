@@ -8,7 +8,8 @@ import xarray as xr
 from .._ltv.floquet import floquet, ltv_response
 from .._model.pair import GearPair
 from ..plots import spectrum_grid_plot
-from ._ltv_common import STATUS_ATTR, STATUS_CODES, at
+from ._data import status_var, var
+from ._ltv_common import at
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -58,19 +59,24 @@ def build(quick: bool = False) -> FigureOutput:
     keep = orders <= 4.0
     data = xr.Dataset(
         {
-            "delta": (("case", "sample"), np.array([r.delta[-n - 1 : -1] for r in responses]),
-                      {"units": "m", "what": "last window of the exact transient"}),
-            "spectrum": (("case", "order"), np.array([row[5].amplitude[keep] for row in rows]),
-                         {"units": "m"}),
-            "mesh_frequency": (("case",), [row[1] for row in rows], {"units": "Hz"}),
-            "zeta": (("case",), [row[2] for row in rows]),
-            "spectral_radius": (("case",), [row[3].spectral_radius for row in rows]),
-            "half_order_ratio": (("case",), [row[6] for row in rows]),
-            "cycles_run": (("case",), [row[8] for row in rows]),
-            "status": (("case",), [STATUS_CODES[r.status.value] for r in responses],
-                       {"codes": STATUS_ATTR}),
+            "delta": var(("case", "sample"), np.array([r.delta[-n - 1 : -1] for r in responses]),
+                         "m", "dynamic transmission error, last window of the exact transient",
+                         what="last window of the exact transient"),
+            "spectrum": var(("case", "order"), np.array([row[5].amplitude[keep] for row in rows]),
+                            "m", "amplitude spectrum of delta (Hann window)"),
+            "mesh_frequency": var(("case",), [row[1] for row in rows], "Hz", "mesh frequency"),
+            "zeta": var(("case",), [row[2] for row in rows], "1", "damping ratio"),
+            "spectral_radius": var(("case",), [row[3].spectral_radius for row in rows], "1",
+                                   "largest |Floquet multiplier|"),
+            "half_order_ratio": var(("case",), [row[6] for row in rows], "1",
+                                    "amplitude at order 0.5 / amplitude at order 1"),
+            "cycles_run": var(("case",), [row[8] for row in rows], "1", "mesh cycles computed"),
+            "status": status_var(("case",), [r.status for r in responses],
+                                 "exact transient status"),
         },
-        coords={"case": [0, 1, 2, 3], "order": orders[keep], "sample": np.arange(n)},
+        coords={"case": var("case", [0, 1, 2, 3], "1", "case (0-3: panels a-d)"),
+                "order": var("order", orders[keep], "1", "mesh order (frequency / f_mesh)"),
+                "sample": var("sample", np.arange(n), "1", "sample of the window")},
         attrs={"pair": base.to_json(), "samples_per_cycle": SPC, "window_cycles": window},
     )  # fmt: skip
     # stability of case (d) with the paper's Table 2 damping (about 1.65 x zeta)

@@ -11,6 +11,7 @@ from .._model.pair import GearPair
 from .._model.transmission_error import StaticTE
 from ..friction import Coulomb
 from ..plots import new_figure
+from ._data import var
 from ._ltv_common import peak
 from ._runner import FigureOutput, FigureSpec
 
@@ -67,14 +68,20 @@ def build(quick: bool = False) -> FigureOutput:
     amp_c = np.array(conv)
     data = xr.Dataset(
         {
-            "hbm_paper": (("variant", "frequency", "harmonic"), amp_p, {"units": "m"}),
-            "hbm_converged": (("variant", "frequency", "harmonic"), amp_c,
-                              {"units": "m", "harmonics": 25, "parameter_harmonics": 50}),
-            "contact_ratio": (("variant",), [p.contact_ratio for _, _, p in variants]),
-            "mu0": (("variant",), [getattr(p.friction, "mu0", 0.0) for _, _, p in variants]),
+            "hbm_paper": var(("variant", "frequency", "harmonic"), amp_p, "m",
+                             "harmonic amplitude of delta, 3-harmonic balance"),
+            "hbm_converged": var(("variant", "frequency", "harmonic"), amp_c, "m",
+                                 "harmonic amplitude of delta, converged harmonic balance",
+                                 harmonics=25, parameter_harmonics=50),
+            "contact_ratio": var(("variant",), [p.contact_ratio for _, _, p in variants], "1",
+                                 "contact ratio"),
+            "mu0": var(("variant",), [getattr(p.friction, "mu0", 0.0) for _, _, p in variants],
+                       "1", "friction coefficient mu0"),
         },
-        coords={"variant": [0, 1, 2, 3], "frequency": ("frequency", f, {"units": "Hz"}),
-                "harmonic": [0, 1, 2, 3]},
+        coords={"variant": var("variant", [0, 1, 2, 3], "1",
+                               "variant (0-3: a baseline, b mu=0, c eps=0, d Gamma=1.4924)"),
+                "frequency": var("frequency", f, "Hz", "mesh frequency"),
+                "harmonic": var("harmonic", [0, 1, 2, 3], "1", "harmonic order (0: mean)")},
         attrs={"pair": base.to_json(), "variants": "a baseline, b mu=0, c eps=0, d Gamma=1.4924"},
     )  # fmt: skip
     caption = _caption(f, amp_p, amp_c, variants)

@@ -9,7 +9,8 @@ from .._engine.simulation import simulate
 from ..friction import Coulomb
 from ..plots import new_figure, sliding_velocity_plot
 from ..solvers import DoPri5, Record, SteadyState
-from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES, crossings
+from ._data import TOOTH_PAIR, status_var, var
+from ._nltv_common import BASE, crossings
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -66,21 +67,38 @@ def build(quick: bool = False) -> FigureOutput:
         unstick) else float("nan")  # fmt: skip
     data = xr.Dataset(
         {
-            "vs_kinematic": (("time", "tooth_pair"), vk, {"units": "m/s"}),
-            "vs_ltv": (("time", "tooth_pair"), vl, {"units": "m/s"}),
-            "vs_nltv": (("time", "tooth_pair"), vn, {"units": "m/s"}),
-            "delta_ltv": (("time",), ltv.delta, {"units": "m"}),
-            "delta_nltv": (("time",), nltv.delta, {"units": "m"}),
-            "crossings_kinematic": (("tooth_pair",), ck),
-            "crossings_ltv": (("tooth_pair",), cl),
-            "crossings_nltv": (("tooth_pair",), cn),
-            "p2p_ltv": ((), ltv.peak_to_peak(), {"units": "m"}),
-            "p2p_nltv": ((), nltv.peak_to_peak(), {"units": "m"}),
-            "stick_time_last_cycle": ((), stick_time, {"units": "s"}),
-            "status_ltv": ((), STATUS_CODES[str(ltv.status)], {"codes": STATUS_ATTR}),
-            "status_nltv": ((), STATUS_CODES[str(nltv.status)], {"codes": STATUS_ATTR}),
+            "vs_kinematic": var(
+                ("time", "tooth_pair"),
+                vk,
+                "m/s",
+                "sliding velocity, quasi-static (mean speeds only)",
+            ),
+            "vs_ltv": var(
+                ("time", "tooth_pair"),
+                vl,
+                "m/s",
+                "sliding velocity with the LTV vibratory velocities",
+            ),
+            "vs_nltv": var(("time", "tooth_pair"), vn, "m/s", "sliding velocity, NLTV model"),
+            "delta_ltv": var(("time",), ltv.delta, "m", "dynamic transmission error, LTV"),
+            "delta_nltv": var(("time",), nltv.delta, "m", "dynamic transmission error, NLTV"),
+            "crossings_kinematic": var(
+                ("tooth_pair",), ck, "1", "sign reversals of V_s, quasi-static"
+            ),
+            "crossings_ltv": var(("tooth_pair",), cl, "1", "sign reversals of V_s, LTV"),
+            "crossings_nltv": var(("tooth_pair",), cn, "1", "sign reversals of V_s, NLTV"),
+            "p2p_ltv": var((), ltv.peak_to_peak(), "m", "peak-to-peak DTE, LTV"),
+            "p2p_nltv": var((), nltv.peak_to_peak(), "m", "peak-to-peak DTE, NLTV"),
+            "stick_time_last_cycle": var(
+                (), stick_time, "s", "time held at V_s = 0 in the last cycle, NLTV"
+            ),
+            "status_ltv": status_var((), ltv.status, "status of the LTV run"),
+            "status_nltv": status_var((), nltv.status, "status of the NLTV run"),
         },
-        coords={"time": ("time", ltv.time - ltv.time[0], {"units": "s"}), "tooth_pair": [1, 2]},
+        coords={
+            "time": var("time", ltv.time - ltv.time[0], "s", "time in the last mesh cycle"),
+            "tooth_pair": TOOTH_PAIR,
+        },
         attrs={"pair": pair.to_json(), "samples_per_cycle": spc},
     )
     vib_l = np.nanmax(np.abs(vl - vk))

@@ -10,7 +10,8 @@ from .._model.mesh import MeshCycle
 from ..friction import Coulomb, NoFriction
 from ..plots import new_figure, time_plot
 from ..solvers import DoPri5, Record, SteadyState
-from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES
+from ._data import status_var, var
+from ._nltv_common import BASE
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -76,23 +77,29 @@ def build(quick: bool = False) -> FigureOutput:
     before = (ph >= 0.05) & (ph < cyc.phase_b - 0.02)
     diff_rest = float(np.max(np.abs(runs["nltv_mu01"].delta - runs["ltv_mu01"].delta)[before]))
     p2p = {k: v.peak_to_peak(2) for k, v in runs.items()}
+    label = {"ltv_mu0": "LTV, mu0 = 0", "ltv_mu01": "LTV, mu0 = 0.1",
+             "nltv_mu01": "NLTV, mu0 = 0.1"}  # fmt: skip
     data = xr.Dataset(
         {
-            **{f"delta_{k}": (("time",), v.delta, {"units": "m"}) for k, v in runs.items()},
-            **{f"p2p_{k}": ((), p2p[k], {"units": "m"}) for k in runs},
-            **{f"status_{k}": ((), STATUS_CODES[str(v.status)], {"codes": STATUS_ATTR})
+            **{f"delta_{k}": var(("time",), v.delta, "m", f"dynamic transmission error, {label[k]}")
                for k, v in runs.items()},
-            "pitch_response_ltv": ((), ring_l, {"units": "m",
-                                                "what": "p2p of the friction-induced delta in "
-                                                        "0.15 t_c after the pitch point, LTV"}),
-            "pitch_response_nltv": ((), ring_n, {"units": "m"}),
-            "pitch_velocity_ltv": ((), vel_l, {"units": "m/s",
-                                               "what": "max friction-induced |delta'| in "
-                                                       "0.15 t_c after the pitch point"}),
-            "pitch_velocity_nltv": ((), vel_n, {"units": "m/s"}),
-            "max_difference_elsewhere": ((), diff_rest, {"units": "m"}),
+            **{f"p2p_{k}": var((), p2p[k], "m", f"peak-to-peak DTE, {label[k]}") for k in runs},
+            **{f"status_{k}": status_var((), v.status, f"run status, {label[k]}")
+               for k, v in runs.items()},
+            "pitch_response_ltv": var((), ring_l, "m", "friction-induced response after the "
+                                      "pitch point, LTV", what="p2p of the friction-induced "
+                                      "delta in 0.15 t_c after the pitch point, LTV"),
+            "pitch_response_nltv": var((), ring_n, "m",
+                                       "friction-induced response after the pitch point, NLTV"),
+            "pitch_velocity_ltv": var((), vel_l, "m/s", "friction-induced velocity after the "
+                                      "pitch point, LTV", what="max friction-induced |delta'| "
+                                      "in 0.15 t_c after the pitch point"),
+            "pitch_velocity_nltv": var((), vel_n, "m/s",
+                                       "friction-induced velocity after the pitch point, NLTV"),
+            "max_difference_elsewhere": var((), diff_rest, "m", "largest |delta_NLTV - "
+                                            "delta_LTV| (mu0 = 0.1) before the pitch point"),
         },
-        coords={"time": ("time", runs["ltv_mu0"].time, {"units": "s"})},
+        coords={"time": var("time", runs["ltv_mu0"].time, "s", "time")},
         attrs={"pair": base.to_json(), "samples_per_cycle": spc},
     )  # fmt: skip
     caption = (

@@ -11,7 +11,8 @@ from ..friction import Coulomb
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..solvers import DoPri5, Record, SteadyState
 from ..stiffness import Rectangular
-from ._nltv_common import BASE, STATUS_ATTR, STATUS_CODES
+from ._data import status_var, var
+from ._nltv_common import BASE
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
@@ -64,16 +65,19 @@ def build(quick: bool = False) -> FigureOutput:
     top = orders[np.argsort(ratio)[::-1][:3]]
     data = xr.Dataset(
         {
-            "delta_all": (("time",), a.delta, {"units": "m"}),
-            "delta_friction": (("time",), b.delta, {"units": "m"}),
-            "amplitude_all": (("order",), amp_a, {"units": "m"}),
-            "amplitude_friction": (("order",), amp_b, {"units": "m"}),
-            "p2p_all": ((), a.peak_to_peak(), {"units": "m"}),
-            "p2p_friction": ((), b.peak_to_peak(), {"units": "m"}),
-            "status_all": ((), STATUS_CODES[str(a.status)], {"codes": STATUS_ATTR}),
-            "status_friction": ((), STATUS_CODES[str(b.status)], {"codes": STATUS_ATTR}),
+            "delta_all": var(("time",), a.delta, "m", "DTE, all excitations"),
+            "delta_friction": var(("time",), b.delta, "m", "DTE, friction excitation only"),
+            "amplitude_all": var(("order",), amp_a, "m", "mesh-order amplitude of delta, all "
+                                 "excitations"),
+            "amplitude_friction": var(("order",), amp_b, "m", "mesh-order amplitude of delta, "
+                                      "friction excitation only"),
+            "p2p_all": var((), a.peak_to_peak(), "m", "peak-to-peak DTE, all excitations"),
+            "p2p_friction": var((), b.peak_to_peak(), "m", "peak-to-peak DTE, friction only"),
+            "status_all": status_var((), a.status, "run status, all excitations"),
+            "status_friction": status_var((), b.status, "run status, friction only"),
         },
-        coords={"time": ("time", a.time - a.time[0], {"units": "s"}), "order": orders},
+        coords={"time": var("time", a.time - a.time[0], "s", "time"),
+                "order": var("order", orders, "1", "mesh order")},
         attrs={"pair": full.to_json(), "pair_friction_only": fric.to_json(),
                "samples_per_cycle": spc, "window_cycles": win},
     )  # fmt: skip

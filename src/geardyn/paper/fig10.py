@@ -8,6 +8,7 @@ import numpy as np
 from .._model.pair import GearPair
 from .._sweep.run import sweep
 from ..plots import new_figure
+from ._data import var
 from ._maps import CYCLES, STARTS, counts, for_netcdf
 from ._runner import FigureOutput, FigureSpec
 
@@ -113,9 +114,15 @@ def build(quick: bool = False) -> FigureOutput:
         + verdict
     )
     data = for_netcdf(ds)
-    data["fit_level_um"] = ("fit", np.array([f[0] for f in fits]))
-    data["fit_a1"] = ("fit", np.array([f[1] for f in fits]))
-    data["fit_a2"] = ("fit", np.array([f[2] for f in fits]))
-    data["fit_a3"] = ("fit", np.array([f[3] for f in fits]))
+    data["fit_level_um"] = var(
+        "fit", np.array([f[0] for f in fits]), "um", "p2p DTE of the fitted iso-amplitude contour"
+    )
+    for i, what in ((1, "mu"), (2, "zeta"), (3, "constant")):
+        data[f"fit_a{i}"] = var(
+            "fit",
+            np.array([f[i] for f in fits]),
+            "1",
+            f"contour line a1 mu + a2 zeta + a3 = 0: a{i} ({what} term)",
+        )
     data.attrs = {"pair": pair.to_json()}
     return FigureOutput(figure=fig, data=data, caption=caption)

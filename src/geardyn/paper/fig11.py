@@ -6,6 +6,7 @@ import numpy as np
 import xarray as xr
 
 from ..plots import new_figure, spectrum_plot, time_plot
+from ._data import TOOTH_PAIR, var
 from ._nltv_common import fig11_pair, fig11_runs, trajectory_vars
 from ._runner import FigureOutput, FigureSpec
 
@@ -44,11 +45,12 @@ def build(quick: bool = False) -> FigureOutput:
     data = xr.Dataset(
         {
             **trajectory_vars(ltv, "ltv", "sample"),
-            "spectrum_ltv": (("frequency",), sp.amplitude[keep], {"units": "m"}),
-            "p2p_ltv": ((), ltv.peak_to_peak(2), {"units": "m"}),
+            "spectrum_ltv": var(("frequency",), sp.amplitude[keep], "m",
+                                "amplitude spectrum of delta, LTV"),
+            "p2p_ltv": var((), ltv.peak_to_peak(2), "m", "peak-to-peak DTE (2 cycles), LTV"),
         },
-        coords={"frequency": ("frequency", sp.frequency_hz[keep], {"units": "Hz"}),
-                "tooth_pair": [1, 2]},
+        coords={"frequency": var("frequency", sp.frequency_hz[keep], "Hz", "frequency"),
+                "tooth_pair": TOOTH_PAIR},
         attrs={"pair": pair.to_json(), "samples_per_cycle": s, "window_cycles": win},
     )  # fmt: skip
     caption = (

@@ -8,6 +8,7 @@ import xarray as xr
 from .._engine.simulation import simulate
 from ..plots import new_figure, spectrum_plot, time_plot
 from ..solvers import DoPri5, Record, SteadyState
+from ._data import TOOTH_PAIR, var
 from ._nltv_common import fig11_pair, fig11_runs, trajectory_vars
 from ._runner import FigureOutput, FigureSpec
 
@@ -60,15 +61,20 @@ def build(quick: bool = False) -> FigureOutput:
     data = xr.Dataset(
         {
             **trajectory_vars(nltv, "nltv", "sample"),
-            "amplitude_ltv": (("order",), a_l, {"units": "m"}),
-            "amplitude_nltv": (("order",), a_n, {"units": "m"}),
-            "p2p_ltv": ((), p2p_l, {"units": "m"}),
-            "p2p_nltv": ((), p2p_n, {"units": "m"}),
-            "p2p_steady_ltv": ((), ss_ltv, {"units": "m"}),
-            "reversal_shift": ((), shift, {"units": "s", "long_name": "NLTV reversal - t_b"}),
-            **{f"p2p_steady_nltv_{k}": ((), v, {"units": "m"}) for k, v in rb.items()},
+            "amplitude_ltv": var(("order",), a_l, "m", "mesh-order amplitude of delta, LTV"),
+            "amplitude_nltv": var(("order",), a_n, "m", "mesh-order amplitude of delta, NLTV"),
+            "p2p_ltv": var((), p2p_l, "m", "peak-to-peak DTE (2 cycles), LTV"),
+            "p2p_nltv": var((), p2p_n, "m", "peak-to-peak DTE (2 cycles), NLTV"),
+            "p2p_steady_ltv": var((), ss_ltv, "m", "peak-to-peak DTE at steady state, LTV"),
+            "reversal_shift": var((), shift, "s", "NLTV reversal - t_b"),
+            **{
+                f"p2p_steady_nltv_{k}": var(
+                    (), v, "m", f"peak-to-peak DTE at steady state, NLTV, rigid_body={k!r}"
+                )
+                for k, v in rb.items()
+            },
         },
-        coords={"order": orders, "tooth_pair": [1, 2]},
+        coords={"order": var("order", orders, "1", "mesh order"), "tooth_pair": TOOTH_PAIR},
         attrs={"pair": pair.to_json(), "window_cycles": win},
     )
     caption = (

@@ -7,6 +7,7 @@ import xarray as xr
 
 from .._ltv.floquet import floquet
 from ..plots import new_figure, spectrum_plot, time_plot
+from ._data import TOOTH_PAIR, var
 from ._nltv_common import GAMMA_13, fig13_pair, fig13_runs, line_ratios, trajectory_vars
 from ._runner import FigureOutput, FigureSpec
 
@@ -45,11 +46,18 @@ def build(quick: bool = False) -> FigureOutput:
     data = xr.Dataset(
         {
             **trajectory_vars(ltv, "ltv", "sample"),
-            "line_ratios_ltv": (("order",), ratios),
-            "spectral_radius": ((), flo.spectral_radius),
-            "spectral_radius_gamma_1473": ((), paper.spectral_radius),
+            "line_ratios_ltv": var(
+                ("order",), ratios, "1", "mesh-order amplitude / largest of them, LTV"
+            ),
+            "spectral_radius": var((), flo.spectral_radius, "1", "largest |Floquet multiplier|"),
+            "spectral_radius_gamma_1473": var(
+                (), paper.spectral_radius, "1", "largest |Floquet multiplier| at Gamma = 1.473"
+            ),
         },
-        coords={"order": np.arange(1, ratios.size + 1), "tooth_pair": [1, 2]},
+        coords={
+            "order": var("order", np.arange(1, ratios.size + 1), "1", "mesh order"),
+            "tooth_pair": TOOTH_PAIR,
+        },
         attrs={"pair": pair.to_json(), "floquet_kind": flo.kind},
     )
     caption = (

@@ -6,6 +6,7 @@ import numpy as np
 import xarray as xr
 
 from ..plots import new_figure, spectrum_plot, time_plot
+from ._data import TOOTH_PAIR, var
 from ._nltv_common import fig13_pair, fig13_runs, line_ratios, trajectory_vars
 from ._runner import FigureOutput, FigureSpec
 
@@ -45,12 +46,21 @@ def build(quick: bool = False) -> FigureOutput:
     data = xr.Dataset(
         {
             **trajectory_vars(nltv, "nltv", "sample"),
-            "line_ratios_nltv": (("order",), r_n),
-            "line_ratios_ltv": (("order",), r_l),
-            "line_ratio_correlation": ((), corr),
-            "p2p_nltv": ((), nltv.peak_to_peak(2), {"units": "m"}),
+            "line_ratios_nltv": var(
+                ("order",), r_n, "1", "mesh-order amplitude / largest of them, NLTV"
+            ),
+            "line_ratios_ltv": var(
+                ("order",), r_l, "1", "mesh-order amplitude / largest of them, LTV (Figure 13)"
+            ),
+            "line_ratio_correlation": var(
+                (), corr, "1", "correlation of the LTV and NLTV line ratios"
+            ),
+            "p2p_nltv": var((), nltv.peak_to_peak(2), "m", "peak-to-peak DTE (2 cycles), NLTV"),
         },
-        coords={"order": np.arange(1, r_n.size + 1), "tooth_pair": [1, 2]},
+        coords={
+            "order": var("order", np.arange(1, r_n.size + 1), "1", "mesh order"),
+            "tooth_pair": TOOTH_PAIR,
+        },
         attrs={"pair": pair.to_json()},
     )
     caption = (

@@ -142,9 +142,10 @@ def build(quick: bool = False) -> FigureOutput:
                 {"contact_ratio": "gamma_time", "speed_rpm": "rpm_time"}
             ),
         ],
-        combine_attrs="drop",
+        combine_attrs="drop_conflicts",  # keeps each variable's attributes
     )
-    data.attrs["pair"] = pair.to_json()
+    data.attrs = {"pair": pair.to_json(), "analyses_floquet": fl.attrs["analyses"],
+                  "analyses_time": ti.attrs["analyses"]}  # fmt: skip
     caption = (
         f"Figure 16 (geardyn). Baseline pair, zeta = {pair.damping_ratio:g}, Coulomb mu0 = "
         f"{pair.friction.mu0:g}. (a) Exact Floquet multipliers of the LTV model (segment-wise "
