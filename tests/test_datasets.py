@@ -286,3 +286,11 @@ def test_sweep_store_written_with_the_old_layout_still_opens(tmp_path):
     np.testing.assert_array_equal(back.status.values, new.status.values)
     np.testing.assert_array_equal(back.status_floquet.values, new.status_floquet.values)
     assert back.status.attrs["categories"] == " ".join(rev)
+
+
+def test_module_example_runs():
+    """The example in the geardyn.datasets docstring gives what it shows."""
+    import doctest
+
+    res = doctest.testmod(datasets)
+    assert res.attempted >= 5 and res.failed == 0
