@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "geardyn"
 
 #: Layers, lowest first. A module may import its own layer and any layer below it.
 LAYERS: list[set[str]] = [
-    {"errors", "status", "codes", "_version"},
+    {"errors", "status", "codes", "datasets", "_version"},
     {"friction", "stiffness", "models", "solvers", "_model"},
     {"_ltv", "_hb", "_engine"},
     {"analyses", "_sweep"},
@@ -23,7 +23,7 @@ LAYERS: list[set[str]] = [
     {"paper", "cli"},
 ]
 #: What the top layers may import: the namespace and the public modules.
-PUBLIC = {"geardyn", "errors", "status", "codes", "friction", "stiffness", "models", "solvers",
+PUBLIC = {"geardyn", "errors", "status", "codes", "datasets", "friction", "stiffness", "models", "solvers",
           "analyses", "plots", "paper", "cli"}  # fmt: skip
 USES_PUBLIC_ONLY = {"plots", "paper", "cli"}
 
