@@ -17,5 +17,5 @@ import geardyn  # noqa: E402
 
 @pytest.fixture
 def baseline() -> geardyn.GearPair:
-    """The paper's baseline pair (Table 1 + DESIGN.md section 2)."""
+    """The paper's baseline pair (Table 1 + docs/conventions.md §7)."""
     return geardyn.GearPair.vaishya_singh_2001()

@@ -100,7 +100,7 @@ def test_galerkin_matrix_equals_quadrature_projection(orders):
 
 def _table2():
     """Table 2 of the paper (k in N/m, c in N s/m, eps in m, f in N); a_k2 = -34.2 MN/m with
-    the minus sign the print lost (DESIGN.md section 2)."""
+    the minus sign the print lost (docs/conventions.md §7)."""
     k = (np.array([556.7, 37.4, -34.2, 29.1]) * 1e6, np.array([0, 175.0, 15.2, 39.9]) * 1e6)
     c = (np.array([518.2, 17.4, -15.9, 13.5]), np.array([0, 81.5, 7.08, 18.6]))
     e = (np.array([0, 0.356, 0.063, 0.077]) * UM, np.array([0, 1.75, -0.048, 0.123]) * UM)

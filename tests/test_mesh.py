@@ -1,8 +1,9 @@
 """Mesh-cycle kinematics: contact positions, load sharing, sliding velocity, friction signs.
 
 References: involute geometry (contact moves along the line of action at R_p Omega_p; pure
-rolling at the pitch point, where xi_p / xi_g = R_p / R_g), DESIGN.md section 1 conventions,
-and the energy argument that friction can only dissipate (sum of friction power <= 0).
+rolling at the pitch point, where xi_p / xi_g = R_p / R_g), the conventions of
+docs/conventions.md §2-3, and the energy argument that friction can only dissipate (sum of
+friction power <= 0).
 """
 
 import numpy as np
@@ -59,7 +60,8 @@ def test_pure_rolling_at_pitch_point(baseline):
     [(1.433, 0.7175 / 1.433, 1), (1.6, 0.2, 1), (1.5, 0.8, 0)],
 )
 def test_t_a_t_b_in_either_order(baseline, gamma, pitch_point, pitch_pair):
-    """The pitch passage may come before or after t_a, by either tracked pair (DESIGN.md 1)."""
+    """The pitch passage may come before or after t_a, by either tracked pair
+    (docs/conventions.md §2)."""
     pair = baseline.replace(contact_ratio=gamma, pitch_point=pitch_point)
     cyc = geardyn.mesh_cycle(pair)
     assert cyc.pitch_pair == pitch_pair
@@ -122,7 +124,7 @@ def test_friction_power_never_positive(law, zp, ratio, gamma, pitch, rpm, vib, t
     """Friction only dissipates: sum mu_i N_i (xi_p,i w_p - xi_g,i w_g) <= 0 at every instant.
 
     Holds for every law because mu has the sign of V_s and the power equals
-    -sum mu_i N_i V_s,i (DESIGN.md section 1). Checked with vibratory speeds too (NLTV).
+    -sum mu_i N_i V_s,i (docs/conventions.md §3). Checked with vibratory speeds too (NLTV).
     """
     zg = max(5, int(round(zp * ratio)))
     try:

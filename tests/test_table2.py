@@ -45,7 +45,8 @@ def test_table2_damping_column_is_for_a_different_zeta(baseline):
 
     With c(t) = 2 zeta sqrt(k(t) m_e) (eq. 9) and zeta = 0.01 the mean is ~314 N s/m, not
     518.2. One scale factor (zeta ~ 0.0165) reproduces the whole column, which shows that
-    the disagreement is the damping ratio alone (documented in DESIGN.md and the README).
+    the disagreement is the damping ratio alone (documented in docs/conventions.md §7 and the
+    README).
     """
     mf = geardyn.mesh_fourier(baseline, harmonics=3)
     a, b = mf.damping
@@ -62,7 +63,8 @@ def test_table2_damping_column_is_for_a_different_zeta(baseline):
 
 
 def test_table2_damping_ratio_max_min(baseline):
-    """c_max/c_min = sqrt(k_max/k_min) = sqrt(1.667) = 1.29 (DESIGN.md evidence for eq. 9)."""
+    """c_max/c_min = sqrt(k_max/k_min) = sqrt(1.667) = 1.29 (docs/conventions.md §4: eq. 9 read
+    pointwise)."""
     cyc = geardyn.mesh_cycle(baseline)
     c = cyc.damping(np.linspace(0, cyc.t_c, 1000, endpoint=False))
     assert c.max() / c.min() == pytest.approx(np.sqrt(1.667), rel=1e-12)
@@ -92,7 +94,7 @@ def test_table1_instants(baseline):
 
 
 def test_table1_geometry(baseline):
-    """Centre distance 88.9 mm, module 3.175 mm (DESIGN.md section 2), m_e ~ 0.450 kg."""
+    """Centre distance 88.9 mm, module 3.175 mm (docs/conventions.md §7), m_e ~ 0.450 kg."""
     assert baseline.centre_distance == pytest.approx(0.0889)
     assert baseline.module == pytest.approx(3.175e-3, rel=1e-12)
     assert baseline.equivalent_mass == pytest.approx(0.450, rel=0.005)

@@ -1,7 +1,7 @@
 """Equations of motion for time integration: the LTV and NLTV models.
 
 Small frozen objects that *describe* a model; the compiled engine
-(:func:`geardyn.simulate`) integrates them. Notation as in geardyn's design notes:
+(:func:`geardyn.simulate`) integrates them. Notation of ``docs/conventions.md`` §4-5:
 ``delta = R_p theta_p - R_g theta_g`` (dynamic transmission error, m),
 ``m_e = J_p J_g / J_b``, ``J_b = J_g R_p^2 + J_p R_g^2``, and for tooth pair ``i``
 the contact positions ``xi_p,i``, ``xi_g,i = L - xi_p,i`` on the line of action.

@@ -17,7 +17,7 @@ constant-coefficient oscillator, so its solution is known exactly on each segmen
     ``_floquet_numpy``) give the same numbers to rounding and serve every other case.
 ``"expm"``
     The same, as a matrix exponential of the augmented state ``(delta, delta', 1, t,
-    cos j w t, sin j w t)`` by :func:`scipy.linalg.expm` (geardyn's DESIGN section 3).
+    cos j w t, sin j w t)`` by :func:`scipy.linalg.expm` (``docs/conventions.md`` §8).
     An independent exact path, slower; also used automatically if a TE harmonic is
     tuned exactly to an undamped segment, where the particular solution is singular.
 ``"quadrature"``

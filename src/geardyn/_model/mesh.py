@@ -1,7 +1,7 @@
 """Mesh-cycle kinematics of a gear pair: contact positions, load sharing, sliding
 velocity, stiffness, damping, static transmission error and the friction terms.
 
-Conventions (see ``DESIGN.md`` section 1). Time ``t = 0`` is the entry of a new
+Conventions (``docs/conventions.md`` §2). Time ``t = 0`` is the entry of a new
 tooth pair at the start of contact A; the mesh phase is ``tau = t / t_c``. Two tooth
 pairs are tracked, numbered as in the paper's Figure 2:
 

@@ -279,7 +279,7 @@ class GearPair:
     def vaishya_singh_2001(cls) -> GearPair:
         """The baseline pair of Vaishya & Singh (J. Sound Vib. 2001), Table 1.
 
-        Values the paper does not state are those pinned by geardyn's design notes:
+        Values the paper does not state are pinned as in ``docs/conventions.md`` §7:
         pressure angle 25 deg, pitch point at t_b/t_c = 0.7175, J_g/J_p =
         (Z_g/Z_p)^4, J_p = 9.6e-4 kg m^2 (natural frequency 5.6 kHz), Coulomb
         friction mu0 = 0.1, zeta = 0.01, static TE harmonics of Table 2.
@@ -369,7 +369,7 @@ class GearPair:
     # ------------------------------------------------------------ dynamics
     @_cached
     def inertia_sum(self) -> float:
-        """J_b = J_g R_p^2 + J_p R_g^2, kg^2 m^4 (paper eq. 8b)."""
+        """J_b = J_g R_p^2 + J_p R_g^2, kg m^4 (paper eq. 8b)."""
         return (
             self.inertia_gear * self.base_radius_pinion**2
             + self.inertia_pinion * self.base_radius_gear**2
