@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import geardyn as gd
-from exact_ltv import ExactLTV
 from geardyn.friction import Coulomb, NoFriction
 from geardyn.solvers import RK4, DoPri5, Record, SteadyState
 from geardyn.stiffness import Rectangular
+from reference.exact_ltv import ExactLTV
 
 BASE = gd.GearPair.vaishya_singh_2001()
 
@@ -103,7 +103,7 @@ def test_rk4_fourth_order_with_jumps_against_exact_propagation():
     """With the rectangular stiffness (jumps at tooth entry/exit) and Coulomb friction
     (jump at the pitch point), RK4 that steps onto every breakpoint keeps 4th order against
     the exact piecewise matrix-exponential solution (Van Loan 1978 augmentation; see
-    tests/exact_ltv.py). DoPri5 at tight tolerance matches it to 1e-10 relative."""
+    tests/reference/exact_ltv.py). DoPri5 at tight tolerance matches it to 1e-10 relative."""
     pair = BASE.replace(damping_ratio=0.05)
     ex = ExactLTV(pair)
     cycles = 5
@@ -137,8 +137,9 @@ def test_rk4_fourth_order_with_jumps_against_exact_propagation():
 def test_time_integration_converges_to_exact_periodic_solution():
     """A stable LTV case (baseline, zeta = 0.05) integrated to steady state has the
     peak-to-peak DTE of the exact periodic solution (fixed point of the exact one-cycle
-    map, tests/exact_ltv.py) within 1e-4 relative -- with both solvers. (The exact periodic
-    solution of branch ``ltv``, geardyn.periodic_response, is the intended cross-check.)"""
+    map, tests/reference/exact_ltv.py) within 1e-4 relative -- with both solvers. (The exact
+    periodic solution of branch ``ltv``, geardyn.periodic_response, is the intended
+    cross-check.)"""
     pair = BASE.replace(damping_ratio=0.05)
     ex = ExactLTV(pair)
     x_per = ex.periodic()
@@ -272,7 +273,7 @@ UNSTABLE = BASE.replace(
 
 def test_unstable_ltv_point_reports_diverged_without_overflow():
     """Inside the saddle-node zone at 1490 rpm, zeta = 0.001 (exact Floquet multiplier 1.20
-    per cycle at Gamma = 1.46, from tests/exact_ltv.py) the LTV run stops with status
+    per cycle at Gamma = 1.46, from tests/reference/exact_ltv.py) the LTV run stops with status
     "diverged" and finite numbers. (With geardyn's baseline the paper's Gamma = 1.473 lies
     just outside that zone, whose edge is near 1.4705.)"""
     ev = np.linalg.eigvals(ExactLTV(UNSTABLE).monodromy())

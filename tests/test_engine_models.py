@@ -1,5 +1,5 @@
 """Every stiffness model, friction law and rigid-body treatment in compiled form, against
-independent solve_ivp references built on the foundation's MeshCycle (tests/reference_ivp.py)."""
+independent solve_ivp references built on the foundation's MeshCycle (tests/reference/ivp.py)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from geardyn.friction import Arctan, ContactConditions, Coulomb, KelleyLemanski,
 from geardyn.models import NLTV, Filter, Ground
 from geardyn.solvers import DoPri5, Record
 from geardyn.stiffness import FourierSeries, Rectangular, Sampled
-from reference_ivp import one_dof, two_dof
+from reference.ivp import one_dof, two_dof
 
 BASE = gd.GearPair.vaishya_singh_2001().replace(
     speed_rpm=3000.0, damping_ratio=0.03, face_width=0.02

@@ -10,7 +10,8 @@ stiffness with Coulomb or no friction; the numpy segment solvers (``_periodic_nu
 * the augmented linear system ``z = (delta, delta', 1, t, cos j w t, sin j w t)`` propagated
   by ``scipy.linalg.expm`` (C. F. Van Loan, IEEE Trans. Autom. Control 23, 1978; Moler and
   Van Loan, SIAM Review 45, 2003, section 3), both as geardyn's ``method="expm"`` and as the
-  test helper ``tests/exact_ltv.py``, which uses only the foundation (GearPair, MeshCycle).
+  reference ``tests/reference/exact_ltv.py``, which uses only the foundation (GearPair,
+  MeshCycle).
 """
 
 import importlib
@@ -20,12 +21,12 @@ import numpy as np
 import pytest
 
 import geardyn
-from exact_ltv import ExactLTV
 from geardyn import friction as fr
 from geardyn import stiffness as stf
 from geardyn._ltv import kernel as _ltv_kernel
 from geardyn._ltv.cycle import build_cycle
 from geardyn.status import Status
+from reference.exact_ltv import ExactLTV
 
 flo_mod = importlib.import_module("geardyn._ltv.floquet")
 BASE = geardyn.GearPair.vaishya_singh_2001()
@@ -120,8 +121,8 @@ def test_compiled_equals_augmented_expm(case):
     """Against the augmented matrix exponential (scipy expm): geardyn's method="expm" gives the
     same waveform and peak-to-peak to 1e-12 and monodromy to 2e-12 (Pade rounding over ~20
     oscillations at 300 Hz), and harmonics to 1e-9 of the first (its harmonics are an FFT of
-    4096 samples, aliasing ~ N^-3); the test helper tests/exact_ltv.py (foundation only) gives
-    the periodic state at t = 0 and the monodromy to 1e-11."""
+    4096 samples, aliasing ~ N^-3); the reference tests/reference/exact_ltv.py (foundation
+    only) gives the periodic state at t = 0 and the monodromy to 1e-11."""
     pair = make(*case)
     a = geardyn.periodic_response(pair, samples=64, harmonics=10)
     b = geardyn.periodic_response(pair, samples=64, harmonics=10, method="expm")

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 import geardyn as gd
-from exact_coulomb import ExactCoulombProject
-from exact_ltv import ExactLTV
 from geardyn.friction import Arctan, Coulomb, NoFriction
 from geardyn.models import NLTV, Filter, Ground
 from geardyn.solvers import RK4, DoPri5, Record, SteadyState
+from reference.exact_coulomb import ExactCoulombProject
+from reference.exact_ltv import ExactLTV
 
 BASE = gd.GearPair.vaishya_singh_2001()
 TIGHT = DoPri5(rtol=1e-12, atol=1e-22)
@@ -20,7 +20,7 @@ TIGHT = DoPri5(rtol=1e-12, atol=1e-22)
 @pytest.mark.parametrize("rpm", [200.0, 1500.0])
 def test_coulomb_events_located_to_1e12_s(rpm):
     """Every sign change of V_s and every end of a sliding mode (V_s held at zero) matches
-    the exact piecewise solution of tests/exact_coulomb.py (matrix exponentials while
+    the exact piecewise solution of tests/reference/exact_coulomb.py (matrix exponentials while
     slipping, closed form while stuck, Filippov's convention for the friction inside
     [-mu0, mu0]) to 1e-12 s; at 200 rpm the sequence includes a stick phase."""
     pair = BASE.replace(speed_rpm=rpm, damping_ratio=0.05, static_te=gd.StaticTE())
@@ -171,9 +171,9 @@ def test_ltv_and_nltv_agree_away_from_resonance():
 
 def test_figure11_gap_is_a_property_of_the_equations_not_of_the_integrator():
     """The 1.9 % LTV-NLTV gap at the Figure 11/12 point holds for the exact solutions.
-    LTV: the exact periodic solution by matrix exponentials (tests/exact_ltv.py). NLTV with
-    Coulomb friction: the exact piecewise solution (tests/exact_coulomb.py: matrix
-    exponentials between the located sign changes of eq. 22, Filippov sliding while stuck),
+    LTV: the exact periodic solution by matrix exponentials (tests/reference/exact_ltv.py).
+    NLTV with Coulomb friction: the exact piecewise solution (tests/reference/exact_coulomb.py:
+    matrix exponentials between the located sign changes of eq. 22, Filippov sliding while stuck),
     run from the LTV periodic state for 12 cycles (the transient decays by
     exp(-zeta omega_n t_c) = 0.06 per cycle) and sampled 20 000 times over the last one.
     Neither uses geardyn's engine. geardyn's runs match both to 1e-5 and give the same gap:

@@ -1,4 +1,4 @@
-"""Test helper: exact piecewise matrix-exponential propagation of the LTV equation.
+"""Reference: exact piecewise matrix-exponential propagation of the LTV equation.
 
 Independent of geardyn's engine. For a rectangular (piecewise-constant) stiffness, a
 friction law that is piecewise constant in time along the kinematic sliding velocity

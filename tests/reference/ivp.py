@@ -1,4 +1,4 @@
-"""Test helper: plain scipy solve_ivp (DOP853) references, independent of geardyn's engine.
+"""Reference: plain scipy solve_ivp (DOP853) integrations, independent of geardyn's engine.
 
 Right-hand sides are written from the paper's equations with the foundation's MeshCycle
 (stiffness, damping, static TE, friction torques as functions of time and vibratory

@@ -1,4 +1,4 @@
-"""Test helper: exact piecewise solution of the NLTV model with Coulomb friction.
+"""Reference: exact piecewise solution of the NLTV model with Coulomb friction.
 
 Independent of geardyn's engine. Model: rectangular stiffness, no static TE, Coulomb
 friction mu_i = mu0 sgn(V_s,i), rigid-body treatment "project", so that
