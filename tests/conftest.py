@@ -19,3 +19,31 @@ import geardyn  # noqa: E402
 def baseline() -> geardyn.GearPair:
     """The paper's baseline pair (Table 1 + docs/conventions.md §7)."""
     return geardyn.GearPair.vaishya_singh_2001()
+
+
+def _at(pair: geardyn.GearPair, f_mesh: float, **changes) -> geardyn.GearPair:
+    return pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f_mesh), **changes)
+
+
+@pytest.fixture
+def at():
+    """``at(pair, f_mesh, **changes)``: ``pair`` run at the mesh frequency ``f_mesh`` (Hz),
+    with ``changes`` applied (the speed is that of ``pair``'s tooth numbers)."""
+    return _at
+
+
+@pytest.fixture(scope="session")
+def quick_figures(tmp_path_factory):
+    """``quick_figures(numbers)``: build the paper figures ``numbers`` in quick mode into a
+    temporary folder; ``{n: (data as xarray.Dataset, caption text, paths)}``."""
+    import xarray as xr
+
+    from geardyn.paper import run_figure
+
+    def build(numbers):
+        out = tmp_path_factory.mktemp("paper")
+        paths = {n: run_figure(n, out, quick=True) for n in numbers}
+        return {n: (xr.open_dataset(p["data"], engine="scipy"), p["caption"].read_text(), p)
+                for n, p in paths.items()}  # fmt: skip
+
+    return build

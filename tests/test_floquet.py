@@ -28,15 +28,6 @@ from geardyn.status import Status
 UM = 1e-6
 
 
-@pytest.fixture
-def baseline():
-    return geardyn.GearPair.vaishya_singh_2001()
-
-
-def at(pair, f_mesh, **changes):
-    return pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f_mesh), **changes)
-
-
 # ---------------------------------------------------------------- constant stiffness
 
 
@@ -45,7 +36,7 @@ def at(pair, f_mesh, **changes):
     [(m, f) for m in ("closed_form", "quadrature", "integrate") for f in (900.0, 3100.0, 7400.0)]
     + [("expm", 3100.0)],
 )
-def test_constant_stiffness_base_excitation(baseline, method, f_mesh):
+def test_constant_stiffness_base_excitation(baseline, method, f_mesh, at):
     """k_ratio = 1, no friction, two TE harmonics: each harmonic of delta is the base-excitation
     response X/Y = sqrt((k^2 + (c w)^2) / ((k - m w^2)^2 + (c w)^2)) with phase lag
     phi = atan(m c w^3 / (k (k - m w^2) + (c w)^2)) (Rao 2011, eqs. 3.68-3.69), and the mean is
@@ -81,7 +72,7 @@ def test_constant_stiffness_base_excitation(baseline, method, f_mesh):
         assert abs(r.sin[j] - x_sin) < 1e-9 * scale + 1e-18
 
 
-def test_constant_stiffness_single_harmonic_peak_to_peak(baseline):
+def test_constant_stiffness_single_harmonic_peak_to_peak(baseline, at):
     """One TE harmonic: delta is a pure sinusoid, so the exact extremum search must give
     peak-to-peak = 2 X (Rao 2011, eq. 3.68) to 1e-12 relative."""
     k, f = 6e8, 2300.0
@@ -102,7 +93,7 @@ def test_constant_stiffness_single_harmonic_peak_to_peak(baseline):
     np.testing.assert_allclose(r.peak_to_peak, 2 * x, rtol=1e-12)
 
 
-def test_transient_equals_free_plus_forced_solution(baseline):
+def test_transient_equals_free_plus_forced_solution(baseline, at):
     """Constant stiffness, no TE, no friction, start at rest at delta = 0: the exact transient is
     delta = (N/k) [1 - e^{-zeta w t} (cos w_d t + zeta w / w_d sin w_d t)] (Rao 2011, section
     2.6, step response). ltv_response samples it to 1e-12 relative over 50 cycles."""
@@ -148,7 +139,7 @@ def _meissner_monodromy(pair):
 
 
 @pytest.mark.parametrize("gamma", [1.2, 1.433, 1.75])
-def test_meissner_closed_form_monodromy(baseline, gamma):
+def test_meissner_closed_form_monodromy(baseline, gamma, at):
     """Undamped rectangular stiffness: the monodromy equals the product of the two transfer
     matrices of Meissner's equation (Richards 1983, ch. 4) to 1e-11, for stable and unstable
     speeds; kind follows the trace: |tr| < 2 stable, tr < -2 period doubling, tr > 2
@@ -173,7 +164,7 @@ def test_meissner_closed_form_monodromy(baseline, gamma):
     assert kinds == {"stable", "period_doubling", "saddle_node"}
 
 
-def test_meissner_largest_trace(baseline):
+def test_meissner_largest_trace(baseline, at):
     """For a two-level Meissner equation |tr M| <= r + 1/r, r = w_max/w_min = sqrt(k_ratio), with
     equality when both pieces are odd quarter-waves (Richards 1983, ch. 4); so the largest
     spectral radius over a fine speed scan approaches the root of l + 1/l = r + 1/r."""
@@ -191,7 +182,7 @@ def test_meissner_largest_trace(baseline):
     ("curve", "order", "trace"),
     [(mathieu_a, 1, -2.0), (mathieu_b, 1, -2.0), (mathieu_a, 2, 2.0), (mathieu_b, 2, 2.0)],
 )
-def test_mathieu_characteristic_curves(baseline, curve, order, trace):
+def test_mathieu_characteristic_curves(baseline, curve, order, trace, at):
     """FourierSeries stiffness k0 + k1 cos(w t), undamped, is Mathieu's equation in z = w t / 2
     with a = 4 k0 / (m w^2), q = -2 k1 / (m w^2). On a_1, b_1 the monodromy has a multiplier -1
     (tr = -2), on a_2, b_2 a multiplier +1 (tr = +2) (DLMF 28.2). The DOP853 monodromy of
@@ -213,7 +204,7 @@ def test_mathieu_characteristic_curves(baseline, curve, order, trace):
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.01, 0.05])
-def test_exact_multipliers_equal_integration(baseline, zeta):
+def test_exact_multipliers_equal_integration(baseline, zeta, at):
     """Multipliers of the closed form, the augmented matrix exponential and DOP853 integration
     (rtol 1e-12) agree to 1e-8 at stable, period-doubling and saddle-node speeds; and
     det M = exp(-sum c_i h_i / m) (Liouville) to 1e-12."""
@@ -234,7 +225,7 @@ def test_exact_multipliers_equal_integration(baseline, zeta):
         np.testing.assert_allclose(ex.determinant, liouville, rtol=1e-12)
 
 
-def test_sampled_constant_stiffness_equals_closed_form(baseline):
+def test_sampled_constant_stiffness_equals_closed_form(baseline, at):
     """The same constant stiffness expressed as Sampled (24 pieces, integration segment by
     segment) and as Rectangular(k_ratio=1) (closed form) gives the same multipliers (1e-10) and
     periodic response (1e-9 relative peak-to-peak), with Coulomb friction and the TE."""
@@ -252,7 +243,7 @@ def test_sampled_constant_stiffness_equals_closed_form(baseline):
 # ---------------------------------------------------------------- periodic response
 
 
-def test_exact_methods_agree_on_baseline(baseline):
+def test_exact_methods_agree_on_baseline(baseline, at):
     """Closed form, augmented expm, Coulomb friction by Duhamel quadrature, and DOP853 give the
     same periodic waveform (1e-10 of its range) and peak-to-peak (1e-10 relative); the closed
     form and expm are both exact, so they agree to ~1e-12."""
@@ -265,7 +256,7 @@ def test_exact_methods_agree_on_baseline(baseline):
         np.testing.assert_allclose(r.peak_to_peak, ref.peak_to_peak, rtol=tol)
 
 
-def test_periodic_state_is_periodic_and_attracting(baseline):
+def test_periodic_state_is_periodic_and_attracting(baseline, at):
     """Started on the periodic solution, the exact transient returns to it after every cycle
     (1e-12); started at the static deflection of a stable pair it converges to it, the distance
     shrinking by the spectral radius per cycle (Floquet theory)."""
@@ -285,7 +276,7 @@ def test_periodic_state_is_periodic_and_attracting(baseline):
     np.testing.assert_allclose(np.exp(np.mean(np.log(ratio))), rho, rtol=2e-2)
 
 
-def test_unstable_periodic_solution_and_divergence(baseline):
+def test_unstable_periodic_solution_and_divergence(baseline, at):
     """At 3.65 kHz (zeta = 0.01) the baseline is period-doubling unstable: the periodic solution
     is still computed but flagged UNSTABLE; the exact transient grows by the multiplier -1.127
     per cycle, alternating in sign, and is stopped with DIVERGED once past the limit."""
@@ -306,7 +297,7 @@ def test_unstable_periodic_solution_and_divergence(baseline):
     assert short.status == Status.UNSTABLE
 
 
-def test_singular_cycle_map_fails(baseline):
+def test_singular_cycle_map_fails(baseline, at):
     """Constant stiffness, undamped, mesh frequency = f_n / 2: the monodromy is the identity, so
     (I - M) x0 = g has no unique solution; the result says FAILED with NaN arrays."""
     k = 5.6e8
@@ -319,7 +310,7 @@ def test_singular_cycle_map_fails(baseline):
     assert "singular" in r.message
 
 
-def test_arctan_friction_quadrature(baseline):
+def test_arctan_friction_quadrature(baseline, at):
     """Arctan friction under the LTV model: the Duhamel-quadrature solution equals the DOP853
     integration of the same equation (1e-9 relative peak-to-peak), and tends to the Coulomb
     closed form as v0 -> 0 (error shrinking at least 5x per decade of v0)."""
@@ -341,7 +332,7 @@ def test_arctan_friction_quadrature(baseline):
 # ---------------------------------------------------------------- batches
 
 
-def test_floquet_many_equals_loop(baseline):
+def test_floquet_many_equals_loop(baseline, at):
     """floquet_many (vectorised closed form) equals a loop of floquet to 1e-13, for mixed
     rectangular / FourierSeries / Sampled pairs in any order."""
     pairs = []
@@ -359,7 +350,7 @@ def test_floquet_many_equals_loop(baseline):
         assert batch.status[i] == r.status.value
 
 
-def test_periodic_many_equals_loop(baseline):
+def test_periodic_many_equals_loop(baseline, at):
     """periodic_many equals a loop of periodic_response: peak-to-peak to 1e-12 relative,
     harmonics 0-3 to 1e-9 relative, status identical; a pair with arctan friction falls back."""
     pairs = [
@@ -420,7 +411,7 @@ def test_bad_arguments_raise_parameter_error(baseline, call, field):
     assert exc.value.field == field
 
 
-def test_steep_arctan_quadrature_terminates(baseline):
+def test_steep_arctan_quadrature_terminates(baseline, at):
     """A very steep arctan law (v0 = 1e-6 m/s, slope 6e4 s/m) is resolved with few panels: the
     adaptive refinement stops at the rounding noise of the sliding velocity instead of
     splitting for ever, and the result is within 1e-5 of the Coulomb limit (error ~ v0)."""
@@ -436,7 +427,7 @@ def test_steep_arctan_quadrature_terminates(baseline):
 
 
 @pytest.mark.parametrize("f_mesh", [700.0, 2800.0, 11000.0])
-def test_exact_fourier_integrals_equal_fft_of_waveform(baseline, f_mesh):
+def test_exact_fourier_integrals_equal_fft_of_waveform(baseline, f_mesh, at):
     """The closed-form Fourier integrals of the segment-wise solution equal the FFT of 16384
     samples of the exact waveform (aliasing error ~ N^-3 for a C^1 function with jumping second
     derivative: below 1e-9 of the first harmonic here), for harmonics 0..30."""

@@ -22,17 +22,10 @@ UM = 1e-6
 PEAKS = np.array([1900.0, 2800.0, 5600.0, 8000.0])
 
 
-@pytest.fixture
-def baseline():
-    return geardyn.GearPair.vaishya_singh_2001()
-
-
-def at(pair, f_mesh, **changes):
-    return pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f_mesh), **changes)
-
-
 def exact_amplitudes(pair, freqs, n=4):
-    return np.array([geardyn.periodic_response(at(pair, f)).amplitudes[:n] for f in freqs])
+    """Mean and harmonics 1..n-1 of the exact periodic response at each mesh frequency, m."""
+    at = [pair.replace(speed_rpm=pair.speed_for_mesh_frequency(f)) for f in freqs]
+    return np.array([geardyn.periodic_response(p).amplitudes[:n] for p in at])
 
 
 def test_hill_h25_converges_to_exact(baseline):
@@ -198,7 +191,7 @@ def test_constant_stiffness_hbm_is_exact(baseline):
     assert np.max(hb.amplitudes[:, 3:]) < 1e-12 * np.max(hb.amplitudes[:, 1])
 
 
-def test_speed_dependent_friction(baseline):
+def test_speed_dependent_friction(baseline, at):
     """Arctan friction: the per-frequency friction coefficients equal mesh_fourier of the pair
     at that speed (FFT method, 1e-6 of the largest), and the H = 25 balance matches the exact
     (quadrature) periodic solution within 0.1 % on the first three harmonics."""

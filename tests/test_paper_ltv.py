@@ -10,17 +10,13 @@ damping thresholds, Fig. 5(d)) the tests check that the caption says so.
 
 import numpy as np
 import pytest
-import xarray as xr
 
-from geardyn.paper import available, run_figure
+from geardyn.paper import available
 
 
 @pytest.fixture(scope="module")
-def figures(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper")
-    paths = {n: run_figure(n, out, quick=True) for n in (3, 4, 5, 6)}
-    return {n: (xr.open_dataset(p["data"], engine="scipy"), p["caption"].read_text(), p)
-            for n, p in paths.items()}  # fmt: skip
+def figures(quick_figures):
+    return quick_figures((3, 4, 5, 6))
 
 
 def test_figures_are_discovered_and_written(figures):

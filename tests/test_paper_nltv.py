@@ -10,20 +10,16 @@ bounded, with similar spectral ratios.
 
 import numpy as np
 import pytest
-import xarray as xr
 
-from geardyn.paper import available, run_figure
+from geardyn.paper import available
 from geardyn.paper._ltv_common import STATUS_CODES
 
 NUMBERS = (7, 8, 9, 11, 12, 13, 14)
 
 
 @pytest.fixture(scope="module")
-def figures(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper_nltv")
-    paths = {n: run_figure(n, out, quick=True) for n in NUMBERS}
-    return {n: (xr.open_dataset(p["data"], engine="scipy"), p["caption"].read_text(), p)
-            for n, p in paths.items()}  # fmt: skip
+def figures(quick_figures):
+    return quick_figures(NUMBERS)
 
 
 def test_figures_are_discovered_and_written(figures):

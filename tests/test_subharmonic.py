@@ -21,11 +21,6 @@ from geardyn._hb.subharmonic import _printed_ku, subharmonic_matrix_parts
 GRID = np.linspace(1000.0, 14000.0, 2601)
 
 
-@pytest.fixture
-def baseline():
-    return geardyn.GearPair.vaishya_singh_2001()
-
-
 def _floquet_pd(pair):
     return [
         z for z in geardyn.floquet_zones(pair, mesh_freq_hz=GRID) if z.kind == "period_doubling"
