@@ -17,6 +17,8 @@ from geardyn import friction as fr
 from geardyn import stiffness as stf
 from geardyn._hb import hill as _hill
 from geardyn._hb.hbm import _friction_series_factory, balance_parts
+from geardyn.paper.table2 import PRINTED as TABLE2
+from geardyn.paper.table2 import SCALE as TABLE2_SCALE
 
 UM = 1e-6
 PEAKS = np.array([1900.0, 2800.0, 5600.0, 8000.0])
@@ -92,13 +94,13 @@ def test_galerkin_matrix_equals_quadrature_projection(orders):
 
 
 def _table2():
-    """Table 2 of the paper (k in N/m, c in N s/m, eps in m, f in N); a_k2 = -34.2 MN/m with
-    the minus sign the print lost (docs/conventions.md §7)."""
-    k = (np.array([556.7, 37.4, -34.2, 29.1]) * 1e6, np.array([0, 175.0, 15.2, 39.9]) * 1e6)
-    c = (np.array([518.2, 17.4, -15.9, 13.5]), np.array([0, 81.5, 7.08, 18.6]))
-    e = (np.array([0, 0.356, 0.063, 0.077]) * UM, np.array([0, 1.75, -0.048, 0.123]) * UM)
-    f = (np.array([-12.9, -223.0, 70.7, 20.5]), np.array([0, 34.3, 164.0, -15.2]))
-    return k, c, e, f
+    """Table 2 of the paper as printed (geardyn.paper.table2, with the minus sign of a_k2 the
+    print lost restored), in SI: ((a, b) of k in N/m, of c in N s/m, of eps in m, of f in N)."""
+    out = []
+    for q in ("stiffness", "damping", "static_te", "friction"):
+        ab = np.array(TABLE2[q]) / TABLE2_SCALE[q]
+        out.append((ab[:, 0], ab[:, 1]))
+    return tuple(out)
 
 
 def test_first_row_of_eq16_as_printed():

@@ -2,23 +2,17 @@
 
 Reference: Vaishya & Singh, J. Sound Vib. (2001), Table 1 (design values and the critical
 instants of one mesh cycle), Table 2 (Fourier coefficients of the mesh parameters), section
-5.2 (natural frequency 5.6 kHz). Table 2 as printed lost minus signs (a_k2 is -34.2: the
-closed form eq. 13b gives sin(4 pi 0.433) < 0); the values below carry the corrected signs.
+5.2 (natural frequency 5.6 kHz). Table 2's printed values come from its one copy in
+geardyn, :mod:`geardyn.paper.table2`, which restores the minus sign the print lost (a_k2 is
+printed 34.1: the closed form eq. 13b gives sin(4 pi 0.433) < 0).
 """
 
 import numpy as np
 import pytest
 
 import geardyn
-
-# harmonic: (a, b) as printed in Table 2 (signs restored), units MN/m, N s/m, um, N
-TABLE2 = {
-    "stiffness": [(556.7, 0.0), (37.4, 175.0), (-34.1, 15.2), (29.1, 39.9)],
-    "damping": [(518.2, 0.0), (17.4, 81.5), (-15.9, 7.08), (13.5, 18.6)],
-    "static_te": [(0.0, 0.0), (0.356, 1.75), (0.063, -0.048), (0.077, 0.123)],
-    "friction": [(-12.9, 0.0), (-223.0, 34.3), (70.7, 164.0), (20.5, -15.2)],
-}
-SCALE = {"stiffness": 1e-6, "damping": 1.0, "static_te": 1e6, "friction": 1.0}
+from geardyn.paper.table2 import PRINTED as TABLE2
+from geardyn.paper.table2 import SCALE
 
 
 def _close(computed: float, printed: float) -> bool:

@@ -10,7 +10,8 @@ One module per reproduced figure, ``figNN.py``, each defining
 
 Modules are discovered by name, so adding a figure means adding one file.
 :func:`run_figure` writes ``figNN.png``, ``figNN.nc`` (the data) and ``figNN.txt``
-(the caption) into a folder.
+(the caption) into a folder. :mod:`geardyn.paper.table2` holds the printed values of the
+paper's Table 2, which :func:`run_all` shows beside geardyn's.
 """
 
 from ._runner import FigureOutput, FigureSpec, available, run_all, run_figure, run_table2

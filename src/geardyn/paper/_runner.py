@@ -137,23 +137,16 @@ def run_table2(out_dir: str | Path) -> dict[str, Path]:
     return {"txt": txt, "csv": csv}
 
 
-_TABLE2_PRINTED = {
-    # harmonic: (a_k, b_k MN/m, a_c, b_c N s/m, a_e, b_e um, a_f, b_f N), signs restored
-    0: (556.7, None, 518.2, None, 0.0, None, -12.9, None),
-    1: (37.4, 175.0, 17.4, 81.5, 0.356, 1.75, -223.0, 34.3),
-    2: (-34.1, 15.2, -15.9, 7.08, 0.063, -0.048, 70.7, 164.0),
-    3: (29.1, 39.9, 13.5, 18.6, 0.077, 0.123, 20.5, -15.2),
-}
-
-
 def _table2_html() -> str:
     import html
 
     from .._model.fourier import mesh_fourier
     from .._model.pair import GearPair
+    from .table2 import PRINTED, SCALE
 
     mf = mesh_fourier(GearPair.vaishya_singh_2001(), harmonics=3)
-    cols = [(mf.stiffness, 1e-6), (mf.damping, 1.0), (mf.static_te, 1e6), (mf.friction, 1.0)]
+    names = ("stiffness", "damping", "static_te", "friction")
+    cols = [(getattr(mf, q), SCALE[q]) for q in names]
     head = "".join(
         f"<th>{html.escape(h)}</th>"
         for h in ("harmonic", "a_k", "b_k", "a_c", "b_c", "a_eps", "b_eps", "a_f", "b_f")
@@ -164,7 +157,8 @@ def _table2_html() -> str:
         for (a, b), sc in cols:
             ours += [a[i] * sc, None if i == 0 else b[i] * sc]
         cells = []
-        for o, pr in zip(ours, _TABLE2_PRINTED[i], strict=True):
+        printed = [v for q in names for v in PRINTED[q][i]]
+        for o, pr in zip(ours, printed, strict=True):
             if o is None:
                 cells.append("<td></td>")
             else:
