@@ -253,10 +253,10 @@ def simulate(
     nc = out_dir / "trajectory.nc"
     tr.to_dataset().to_netcdf(nc, engine="scipy")
     fig, axes = new_figure(2, 1, figsize=(7.0, 6.0), layout="constrained")
-    time_plot(tr, axes=axes[0, 0], title=f"{tr.model.label}, {pair.speed_rpm:g} rpm")
+    time_plot(tr, ax=axes[0, 0], title=f"{tr.model.label}, {pair.speed_rpm:g} rpm")
     recorded = tr.time.size // tr.samples_per_cycle if tr.samples_per_cycle else 0
     if recorded >= 2:  # the spectrum of the later half of the record (past the transient)
-        spectrum_plot(tr, cycles=recorded // 2, axes=axes[1, 0], x="order",
+        spectrum_plot(tr, cycles=recorded // 2, ax=axes[1, 0], x="order",
                       title=f"spectrum of the last {recorded // 2} cycles")  # fmt: skip
     png = out_dir / "trajectory.png"
     fig.savefig(png, dpi=130)

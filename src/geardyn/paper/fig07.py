@@ -47,12 +47,12 @@ def build(quick: bool = False) -> FigureOutput:
     fig, axes = new_figure(3, 1, figsize=(7.0, 8.0), sharex=True, sharey=True,
                            layout="constrained")  # fmt: skip
     ax = axes[:, 0]
-    sliding_velocity_plot(ltv, which="kinematic", axes=ax[0],
+    sliding_velocity_plot(ltv, which="kinematic", ax=ax[0],
                           title="(a) quasi-static: mean speeds only")  # fmt: skip
     title_b = "(b) LTV dynamic response (vibratory velocities added)"
     title_c = f"(c) NLTV, mu0 = {pair.friction.mu0:g} (Coulomb, Filippov)"
-    sliding_velocity_plot(ltv, which="vibratory", axes=ax[1], title=title_b)
-    sliding_velocity_plot(nltv, which="model", axes=ax[2], title=title_c)
+    sliding_velocity_plot(ltv, which="vibratory", ax=ax[1], title=title_b)
+    sliding_velocity_plot(nltv, which="model", ax=ax[2], title=title_c)
     for a in ax[:2]:
         a.set_xlabel("")
     fig.suptitle(f"Baseline pair, {RPM:g} rpm, zeta = {ZETA:g}: last mesh cycle at steady state",

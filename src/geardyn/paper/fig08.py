@@ -51,7 +51,7 @@ def build(quick: bool = False) -> FigureOutput:
     titles = ("(a) LTV, mu0 = 0", "(b) LTV, mu0 = 0.1 (Coulomb)",
               "(c) NLTV, mu0 = 0.1 (Coulomb, Filippov sliding mode)")  # fmt: skip
     for ax, (key, tr), title in zip(axes[:, 0], runs.items(), titles, strict=True):
-        time_plot(tr, axes=ax, title=title)
+        time_plot(tr, ax=ax, title=title)
         t0 = tr.time[0]
         for n in range(2):
             for ph in (cyc.phase_a, cyc.phase_b, 0.0):

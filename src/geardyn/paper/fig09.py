@@ -49,11 +49,11 @@ def build(quick: bool = False) -> FigureOutput:
     a = simulate(full, model="nltv", **kw)
     b = simulate(fric, model="nltv", **kw)
     fig, axes = new_figure(2, 2, figsize=(10.0, 6.5), layout="constrained")
-    time_plot(a, cycles=3, axes=axes[0, 0], title="(a) all excitations: delta(t)")
-    spectrum_plot(a, cycles=win, max_order=ORDERS, axes=axes[0, 1],
+    time_plot(a, cycles=3, ax=axes[0, 0], title="(a) all excitations: delta(t)")
+    spectrum_plot(a, cycles=win, max_order=ORDERS, ax=axes[0, 1],
                   title="(b) all excitations: spectrum")  # fmt: skip
-    time_plot(b, cycles=3, axes=axes[1, 0], title="(c) friction only: delta(t)")
-    spectrum_plot(b, cycles=win, max_order=ORDERS, axes=axes[1, 1],
+    time_plot(b, cycles=3, ax=axes[1, 0], title="(c) friction only: delta(t)")
+    spectrum_plot(b, cycles=win, max_order=ORDERS, ax=axes[1, 1],
                   title="(d) friction only: spectrum")  # fmt: skip
     fig.suptitle(f"NLTV, baseline pair, {RPM:g} rpm, zeta = {ZETA:g}, Coulomb mu0 = 0.1",
                  fontsize="medium")  # fmt: skip

@@ -29,9 +29,9 @@ def build(quick: bool = False) -> FigureOutput:
     win = cycles // 2
     fig, axes = new_figure(2, 1, figsize=(7.5, 6.5), layout="constrained")
     s = ltv.samples_per_cycle
-    time_plot(ltv, axes=axes[0, 0], title=f"(a) delta(t), first {SHOW} mesh cycles")
+    time_plot(ltv, ax=axes[0, 0], title=f"(a) delta(t), first {SHOW} mesh cycles")
     axes[0, 0].set_xlim(0, ltv.time[SHOW * s - 1] * 1e3)
-    spectrum_plot(ltv, cycles=win, x="hz", max_order=MAX_ORDER, axes=axes[1, 0],
+    spectrum_plot(ltv, cycles=win, x="hz", max_order=MAX_ORDER, ax=axes[1, 0],
                   title=f"(b) spectrum over cycles {cycles - win}-{cycles}")  # fmt: skip
     fig.suptitle(
         f"LTV, Gamma = {pair.contact_ratio:g}, {pair.speed_rpm:g} rpm, "

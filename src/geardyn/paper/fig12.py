@@ -31,10 +31,10 @@ def build(quick: bool = False) -> FigureOutput:
     pair = fig11_pair()
     win = cycles // 2
     fig, axes = new_figure(2, 1, figsize=(7.5, 6.5), layout="constrained")
-    time_plot([nltv, ltv], labels=["NLTV", "LTV"], axes=axes[0, 0],
+    time_plot([nltv, ltv], labels=["NLTV", "LTV"], ax=axes[0, 0],
               title=f"(a) delta(t), first {SHOW} mesh cycles")  # fmt: skip
     axes[0, 0].set_xlim(0, ltv.time[SHOW * ltv.samples_per_cycle - 1] * 1e3)
-    spectrum_plot([nltv, ltv], cycles=win, x="hz", max_order=MAX_ORDER, axes=axes[1, 0],
+    spectrum_plot([nltv, ltv], cycles=win, x="hz", max_order=MAX_ORDER, ax=axes[1, 0],
                   labels=["NLTV", "LTV (circles)"], styles=["stems", "circles"],
                   title=f"(b) spectrum over cycles {cycles - win}-{cycles}")  # fmt: skip
     fig.suptitle(

@@ -30,10 +30,10 @@ def build(quick: bool = False) -> FigureOutput:
     flo = floquet(pair)
     paper = floquet(pair.replace(contact_ratio=1.473))
     fig, axes = new_figure(2, 1, figsize=(7.5, 6.5), layout="constrained")
-    time_plot(ltv, axes=axes[0, 0], title="(a) delta(t) until the divergence guard stops the run")
+    time_plot(ltv, ax=axes[0, 0], title="(a) delta(t) until the divergence guard stops the run")
     complete = ltv.delta.size // ltv.samples_per_cycle
     win = min(WINDOW, complete)
-    spectrum_plot(ltv, cycles=win, x="order", max_order=12, axes=axes[1, 0],
+    spectrum_plot(ltv, cycles=win, x="order", max_order=12, ax=axes[1, 0],
                   title=f"(b) spectrum over the last {win} recorded cycles (growing)")  # fmt: skip
     fig.suptitle(
         f"LTV, Gamma = {pair.contact_ratio:g}, {pair.speed_rpm:g} rpm, "

@@ -27,8 +27,8 @@ def build(quick: bool = False) -> FigureOutput:
     ltv, nltv = fig13_runs(quick)
     pair = fig13_pair()
     fig, axes = new_figure(2, 1, figsize=(7.5, 6.5), layout="constrained")
-    time_plot(nltv, axes=axes[0, 0], title="(a) delta(t) from the static deflection")
-    spectrum_plot(nltv, cycles=WINDOW, x="order", max_order=12, axes=axes[1, 0],
+    time_plot(nltv, ax=axes[0, 0], title="(a) delta(t) from the static deflection")
+    spectrum_plot(nltv, cycles=WINDOW, x="order", max_order=12, ax=axes[1, 0],
                   title=f"(b) spectrum over the last {WINDOW} cycles")  # fmt: skip
     fig.suptitle(f"NLTV (rigid body 'project'), Gamma = {pair.contact_ratio:g}, "
                  f"{pair.speed_rpm:g} rpm, zeta = {pair.damping_ratio:g}, Coulomb mu0 = 0.1",

@@ -2,7 +2,11 @@
 
 Every function takes a model or a result (it never solves anything) and returns a
 matplotlib ``Figure``, made without pyplot so that no display is needed; matplotlib is
-imported only when a plot is drawn.
+imported only when a plot is drawn. To draw into existing axes, pass ``ax=`` (one
+``matplotlib.axes.Axes``) to a single-panel plot and ``axes=`` (one Axes per panel) to a
+multi-panel one (:func:`mesh_plot`, :func:`harmonic_balance_plot`,
+:func:`subharmonic_plot`, :func:`spectrum_grid_plot`); the figure of those axes is then
+returned. :func:`shade_zones` always draws over a given ``ax``.
 
 Mesh cycle
     :func:`mesh_plot` (the paper's Figure 2)

@@ -4,23 +4,62 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 
-def new_figure(nrows: int = 1, ncols: int = 1, *, sharex=False, sharey=False, **kw):
-    """A matplotlib figure and a 2-D array of axes that do not depend on a display."""
+
+def new_figure(
+    nrows: int = 1, ncols: int = 1, *, sharex=False, sharey=False, gridspec_kw=None, **kw
+):
+    """A matplotlib figure and a 2-D array of axes that do not depend on a display.
+
+    ``gridspec_kw`` goes to :meth:`matplotlib.figure.Figure.subplots`, every other keyword
+    to :class:`matplotlib.figure.Figure`.
+    """
     from matplotlib.figure import Figure
 
     fig = Figure(**kw)
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=sharex, sharey=sharey)
+    axes = fig.subplots(
+        nrows, ncols, squeeze=False, sharex=sharex, sharey=sharey, gridspec_kw=gridspec_kw
+    )
     return fig, axes
 
 
-def figure_axes(axes, nrows: int = 1, *, figsize=(7.0, 3.2), sharex=False):
-    """``(figure, list of axes)``: a new figure with ``nrows`` stacked axes if ``axes`` is
-    None, else the given axes (one, a sequence or an array) and their figure."""
+def figure_axes(
+    axes,
+    nrows: int = 1,
+    ncols: int = 1,
+    *,
+    figsize=(7.0, 3.2),
+    sharex=False,
+    sharey=False,
+    gridspec_kw=None,
+    name: str = "ax",
+):
+    """``(figure, list of axes)`` for a plot of ``nrows`` x ``ncols`` panels.
+
+    If ``axes`` is None: a new constrained-layout figure with that grid (the list in row
+    order). Else the given axes (one, a sequence or an array: one per panel) and the
+    figure of the first. ``name`` is the argument named in the error for bad
+    axes (``"ax"`` for single-panel plots, ``"axes"`` for multi-panel ones).
+    """
     if axes is None:
-        fig, ax = new_figure(nrows, 1, figsize=figsize, sharex=sharex, layout="constrained")
-        return fig, list(ax[:, 0])
+        fig, ax = new_figure(
+            nrows,
+            ncols,
+            figsize=figsize,
+            sharex=sharex,
+            sharey=sharey,
+            gridspec_kw=gridspec_kw,
+            layout="constrained",
+        )
+        return fig, list(ax.ravel())
+    from matplotlib.axes import Axes
+
     axs = list(np.ravel(np.asarray(axes, dtype=object)))
+    need = nrows * ncols
+    if len(axs) != need or not all(isinstance(a, Axes) for a in axs):
+        what = "a matplotlib Axes" if need == 1 else f"{need} matplotlib Axes"
+        raise ParameterError(name, axes, what)
     return axs[0].figure, axs
 
 

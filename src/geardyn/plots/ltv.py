@@ -1,7 +1,8 @@
 """Plots of the LTV analyses: each takes result objects and returns a figure.
 
 matplotlib is imported lazily (through :func:`geardyn.plots.new_figure`); solvers never
-plot.
+plot. Single-panel plots take ``ax=``, multi-panel ones ``axes=``, to draw into existing
+axes (then the figure of those axes is returned).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._figure import figure_axes, new_figure
+from ._figure import figure_axes
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -33,12 +34,33 @@ _HARM_STYLE = {1: ("-", "C0"), 2: ("--", "C3"), 3: (":", "C2")}
 _UM = 1e6
 
 
-def shade_zones(ax, zones: Sequence[Zone], *, label: str | None = "Floquet: unstable", **kw):
-    """Shade instability zones (Hz on the x axis in kHz) on an axes."""
+def shade_zones(
+    ax, zones: Sequence[Zone], *, label: str | None = "Floquet: unstable", **kw
+) -> Figure:
+    """Shade instability zones on an axes whose x axis is the mesh frequency in kHz.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The axes to draw on (required: the zones go over another plot).
+    zones : sequence of Zone
+        Frequency intervals, Hz (e.g. from :func:`geardyn.floquet_zones`).
+    label : str or None
+        Legend entry of the first zone.
+    **kw
+        Passed to :meth:`matplotlib.axes.Axes.axvspan` (default light grey, behind).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of ``ax``.
+    """
+    fig, (ax,) = figure_axes(ax)
     style = {"color": "0.85", "zorder": 0, "lw": 0}
     style.update(kw)
     for i, z in enumerate(zones):
         ax.axvspan(z.lo * 1e-3, z.hi * 1e-3, label=label if i == 0 else None, **style)
+    return fig
 
 
 def harmonic_balance_plot(
@@ -69,11 +91,17 @@ def harmonic_balance_plot(
         Frequency intervals to shade (e.g. from :func:`geardyn.floquet_zones`).
     stacked : bool
         One panel per harmonic (True) or all harmonics in one panel.
-    axes : array of matplotlib axes, optional
-        Draw into these instead of a new figure.
+    axes : sequence of matplotlib Axes, optional
+        Draw into these (one per panel: ``len(harmonics)`` if stacked, else one) instead
+        of a new figure.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     n = len(harmonics) if stacked else 1
-    fig, axs = figure_axes(axes, n, figsize=(7.0, 2.4 * n + 0.6), sharex=True)
+    fig, axs = figure_axes(axes, n, figsize=(7.0, 2.4 * n + 0.6), sharex=True, name="axes")
     f_khz = result.frequencies * 1e-3
     for i, h in enumerate(harmonics):
         ax = axs[i if stacked else 0]
@@ -112,6 +140,7 @@ def subharmonic_plot(
     *,
     exact_zones: Sequence[Sequence[Zone]] | None = None,
     linthresh: float = 1e-4,
+    axes=None,
 ) -> Figure:
     """Normalised det K_u against the mesh frequency (the paper's Figure 4).
 
@@ -119,14 +148,27 @@ def subharmonic_plot(
     the sign changes near the zones stay visible). Bottom (if ``exact_zones`` is given,
     one list of zones per determinant): for each curve, its negative intervals (thin)
     above the exact Floquet zones (thick).
+
+    Parameters
+    ----------
+    dets : sequence of SubharmonicDeterminant
+    labels : sequence of str
+        One legend entry per determinant.
+    exact_zones : sequence of sequence of Zone, optional
+        One list of exact zones per determinant (adds the bottom panel).
+    linthresh : float
+        Linear range of the symmetric-log axis.
+    axes : sequence of matplotlib Axes, optional
+        Draw into these (two with ``exact_zones``, else one) instead of a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     rows = 2 if exact_zones is not None else 1
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(7.5, 5.8 if rows == 2 else 4.0), layout="constrained")
-    axs = fig.subplots(rows, 1, squeeze=False, sharex=True,
-                       gridspec_kw={"height_ratios": [3, 1.4][:rows]})  # fmt: skip
-    ax = axs[0, 0]
+    fig, axs = figure_axes(axes, rows, figsize=(7.5, 5.8 if rows == 2 else 4.0), sharex=True,
+                           gridspec_kw={"height_ratios": [3, 1.4][:rows]}, name="axes")  # fmt: skip
+    ax = axs[0]
     styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1))]
     for i, (d, lab) in enumerate(zip(dets, labels, strict=True)):
         ax.plot(d.frequencies * 1e-3, d.determinant, ls=styles[i % len(styles)], color=f"C{i}",
@@ -137,7 +179,7 @@ def subharmonic_plot(
     ax.grid(True, alpha=0.25)
     ax.legend(fontsize="small", loc="upper right")
     if exact_zones is not None:
-        bx = axs[1, 0]
+        bx = axs[1]
         for i, (d, zs) in enumerate(zip(dets, exact_zones, strict=True)):
             y = len(dets) - 1 - i
             for j, z in enumerate(zs):
@@ -151,12 +193,26 @@ def subharmonic_plot(
         bx.set_ylim(-0.6, len(dets) - 0.2)
         bx.grid(True, axis="x", alpha=0.25)
         bx.legend(fontsize="small", loc="center", ncol=2)
-    axs[rows - 1, 0].set_xlabel("mesh frequency f_0 (kHz)")
+    axs[rows - 1].set_xlabel("mesh frequency f_0 (kHz)")
     return fig
 
 
 def floquet_plot(batch: FloquetBatch, *, ax=None, label: str | None = None) -> Figure:
-    """Spectral radius of the monodromy against the mesh frequency."""
+    """Spectral radius of the monodromy against the mesh frequency.
+
+    Parameters
+    ----------
+    batch : FloquetBatch
+        From :func:`geardyn.floquet_many`.
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure.
+    label : str, optional
+        Legend entry of the curve.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax,) = figure_axes(ax, figsize=(7.0, 3.0))
     f = batch.mesh_frequency_hz * 1e-3
     order = np.argsort(f)
@@ -169,7 +225,21 @@ def floquet_plot(batch: FloquetBatch, *, ax=None, label: str | None = None) -> F
 
 
 def periodic_response_plot(r: PeriodicResponse, *, ax=None, title: str | None = None) -> Figure:
-    """delta (um) over one mesh cycle of an exact LTV periodic response."""
+    """delta (um) over one mesh cycle of an exact LTV periodic response.
+
+    Parameters
+    ----------
+    r : PeriodicResponse
+        From :func:`geardyn.periodic_response`.
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure.
+    title : str, optional
+        Default: the status of the response.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, (ax,) = figure_axes(ax, figsize=(7.0, 3.2))
     ax.plot(r.time * 1e3, r.delta * _UM, lw=1.0)
     ax.set_xlabel("time in the mesh cycle (ms)")
@@ -187,18 +257,43 @@ def spectrum_grid_plot(
     window: str = "hann",
     normalise: bool = True,
     max_order: float = 4.0,
+    axes=None,
 ) -> Figure:
     """Amplitude spectra of delta in orders of the mesh frequency (the paper's Figure 5).
 
     Each response's spectrum over its last ``cycles`` cycles; ``normalise`` divides by
     the line at the mesh frequency (order 1), so growing (unstable) responses compare.
+
+    Parameters
+    ----------
+    responses : sequence of LTVResponse
+        From :func:`geardyn.ltv_response`, one panel each.
+    titles : sequence of str
+        One panel title per response.
+    cycles : int
+        Whole cycles at the end of each response analysed.
+    window : str
+        Window of the spectrum (see ``LTVResponse.spectrum``).
+    normalise : bool
+        Divide by the amplitude at order 1.
+    max_order : float
+        Highest order shown.
+    axes : sequence of matplotlib Axes, optional
+        Draw into these (one per response) instead of a new figure with two columns.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     n = len(responses)
+    given = axes is not None
     ncol = 2 if n > 1 else 1
     nrow = int(np.ceil(n / ncol))
-    fig, axs = new_figure(nrow, ncol, figsize=(8.0, 2.8 * nrow + 0.4), layout="constrained")
+    if given:
+        nrow, ncol = n, 1
+    fig, axs = figure_axes(axes, nrow, ncol, figsize=(8.0, 2.8 * nrow + 0.4), name="axes")
     for i, (r, t) in enumerate(zip(responses, titles, strict=True)):
-        ax = axs[i // ncol, i % ncol]
+        ax = axs[i]
         sp = r.spectrum(cycles, window=window)
         keep = sp.order <= max_order
         amp = sp.amplitude[keep]
@@ -213,6 +308,7 @@ def spectrum_grid_plot(
         ax.set_ylabel("amplitude / amplitude at f_0" if normalise else "amplitude (m)")
         ax.set_ylim(bottom=1e-6)
         ax.grid(True, which="major", alpha=0.25)
-    for j in range(n, nrow * ncol):
-        axs[j // ncol, j % ncol].set_visible(False)
+    if not given:
+        for j in range(n, nrow * ncol):
+            axs[j].set_visible(False)
     return fig

@@ -11,7 +11,7 @@ import numpy as np
 
 from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
-from ._figure import new_figure
+from ._figure import figure_axes
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -24,12 +24,25 @@ _PAIR_STYLE = (
 )
 
 
-def mesh_plot(pair: GearPair, *, samples: int = 2001) -> Figure:
+def mesh_plot(pair: GearPair, *, samples: int = 2001, axes=None) -> Figure:
     """Mesh parameters over one cycle (the paper's Figure 2).
 
     Panels: (a) normal load per tooth pair N_i, (b) total mesh stiffness k, (c)
     friction coefficient mu_i, (d) friction torque on the pinion mu_i N_i xi_p,i, for
     both tracked tooth pairs, against time in ms. Breakpoints t_a, t_b are marked.
+
+    Parameters
+    ----------
+    pair : GearPair
+    samples : int
+        Time samples over the cycle (the breakpoints are added).
+    axes : sequence of 4 matplotlib Axes, optional
+        Draw the four panels into these instead of a new figure; the title then goes on
+        the first of them rather than on the figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     cyc = MeshCycle(pair)
     t = np.linspace(0.0, cyc.t_c, samples)
@@ -43,8 +56,8 @@ def mesh_plot(pair: GearPair, *, samples: int = 2001) -> Figure:
     tf = mu * c.load * c.xi_p
     k = cyc.stiffness(t)
     ms = t * 1e3
-    fig, axes = new_figure(4, 1, figsize=(7.0, 8.5), sharex=True, layout="constrained")
-    ax = axes[:, 0]
+    given = axes is not None
+    fig, ax = figure_axes(axes, 4, figsize=(7.0, 8.5), sharex=True, name="axes")
     for i in range(2):
         on = c.in_contact[:, i]
         ax[0].plot(ms, np.where(on, c.load[:, i], np.nan), **_PAIR_STYLE[i])
@@ -66,10 +79,13 @@ def mesh_plot(pair: GearPair, *, samples: int = 2001) -> Figure:
         )
     ax[0].legend(loc="center right", fontsize="small")
     ax[0].set_ylim(bottom=0)
-    fig.suptitle(
+    title = (
         f"Mesh cycle: $Z$={pair.teeth_pinion}/{pair.teeth_gear}, "
         f"$\\Gamma$={pair.contact_ratio:.4g}, {pair.speed_rpm:g} rpm, "
-        f"{type(pair.friction).__name__} friction",
-        fontsize="medium",
+        f"{type(pair.friction).__name__} friction"
     )
+    if given:
+        ax[0].set_title(title, fontsize="medium")
+    else:
+        fig.suptitle(title, fontsize="medium")
     return fig

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import ParameterError
-from ._figure import new_figure
+from ._figure import figure_axes
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -19,7 +19,13 @@ _LOG_VARS = ("p2p_ltv", "p2p_nltv", "spectral_radius")
 
 
 def sweep_plot(
-    ds: xr.Dataset, variable: str, *, x: str | None = None, log: bool | None = None, **select: float
+    ds: xr.Dataset,
+    variable: str,
+    *,
+    x: str | None = None,
+    log: bool | None = None,
+    ax=None,
+    **select: float,
 ) -> Figure:
     """Draw one variable of a sweep dataset.
 
@@ -38,6 +44,15 @@ def sweep_plot(
         Dimension on the horizontal axis (default: the last sweep dimension).
     log : bool, optional
         Logarithmic colour/value scale (default for peak-to-peak and spectral radius).
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure (a map's colour bar is added to the figure
+        of ``ax``, next to it).
+    **select : float
+        Values of the other sweep dimensions.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     if variable not in ds.data_vars:
         raise ParameterError("sweep_plot(variable)", variable, f"one of {list(ds.data_vars)}")
@@ -52,8 +67,7 @@ def sweep_plot(
         da = da.isel({d: 0 for d in others[1:]})
     if log is None:
         log = variable in _LOG_VARS
-    fig, axes = new_figure(1, 1, figsize=(7.0, 4.8), layout="constrained")
-    ax = axes[0, 0]
+    fig, (ax,) = figure_axes(ax, figsize=(7.0, 4.8))
     categorical = da.dtype.kind in "US" or da.dtype == object
     title = da.attrs.get("long_name") or variable
     units = da.attrs.get("units", "")

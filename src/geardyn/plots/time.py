@@ -1,8 +1,8 @@
 """Plots of time-integration results (:class:`geardyn.Trajectory`): each returns a figure.
 
 matplotlib is imported lazily (through :func:`geardyn.plots.new_figure`); solvers never
-plot. Every function accepts ``axes=`` to draw into existing axes (then the figure of
-those axes is returned), so that paper figures can combine panels.
+plot. Every function accepts ``ax=`` to draw into an existing axes (then the figure of
+that axes is returned), so that paper figures can combine panels.
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ def time_plot(
     cycles: int | None = None,
     labels: Sequence[str] | None = None,
     time_unit: str = "ms",
-    axes=None,
+    ax=None,
     title: str | None = None,
 ) -> Figure:
     """Time history of one quantity of one or more trajectories.
@@ -87,7 +87,8 @@ def time_plot(
     labels : sequence of str, optional
         Legend entries (default: the model labels).
     time_unit : {"ms", "s"}
-    axes : matplotlib Axes, optional
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure.
     title : str, optional
     """
     trs = _as_list(trajectories)
@@ -96,7 +97,7 @@ def time_plot(
     if time_unit not in _TIME:
         raise ParameterError("time_plot(time_unit)", time_unit, "'ms' or 's'")
     scale, ylabel = _UNIT[quantity]
-    fig, (ax, *_) = figure_axes(axes)
+    fig, (ax,) = figure_axes(ax)
     for i, tr in enumerate(trs):
         w = _window(tr, cycles)
         y = np.asarray(_quantity(tr, quantity))[w] * scale
@@ -119,7 +120,7 @@ def spectrum_plot(
     labels: Sequence[str] | None = None,
     styles: Sequence[str] | None = None,
     skip_mean: bool = True,
-    axes=None,
+    ax=None,
     title: str | None = None,
 ) -> Figure:
     """Amplitude spectra over the last ``cycles`` recorded cycles.
@@ -140,12 +141,14 @@ def spectrum_plot(
         "circles" overlays the values as open circles (as the paper's Figure 12).
     skip_mean : bool
         Leave out the mean (order 0).
-    axes, title : optional
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure.
+    title : str, optional
     """
     trs = _as_list(trajectories)
     if x not in ("order", "hz"):
         raise ParameterError("spectrum_plot(x)", x, "'order' or 'hz'")
-    fig, (ax, *_) = figure_axes(axes)
+    fig, (ax,) = figure_axes(ax)
     scale = 1e6 if quantity == "delta" else 1.0
     for i, tr in enumerate(trs):
         sp = tr.spectrum(cycles=cycles, quantity=quantity)
@@ -178,7 +181,7 @@ def sliding_velocity_plot(
     cycles: int | None = 1,
     which: str = "model",
     time_unit: str = "ms",
-    axes=None,
+    ax=None,
     title: str | None = None,
 ) -> Figure:
     """Sliding velocity of both tooth pairs over the last ``cycles`` recorded cycles.
@@ -194,7 +197,9 @@ def sliding_velocity_plot(
         plus the vibratory velocities along the response (for an LTV run: what eq. 22 gives
         along the LTV response).
     time_unit : {"ms", "s"}
-    axes, title : optional
+    ax : matplotlib Axes, optional
+        Draw into this instead of a new figure.
+    title : str, optional
     """
     from .._engine.trajectory import Trajectory
 
@@ -212,7 +217,7 @@ def sliding_velocity_plot(
     vs = getters[which]()
     w = _window(trajectory, cycles)
     t = trajectory.time[w] * _TIME[time_unit]
-    fig, (ax, *_) = figure_axes(axes)
+    fig, (ax,) = figure_axes(ax)
     for i in range(2):
         ax.plot(t, vs[w, i], lw=0.9, **_PAIR_STYLE[i])
     ax.axhline(0.0, color="0.5", lw=0.7)
