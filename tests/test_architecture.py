@@ -23,8 +23,8 @@ LAYERS: list[set[str]] = [
     {"paper", "cli"},
 ]
 #: What the top layers may import: the namespace and the public modules.
-PUBLIC = {"geardyn", "errors", "status", "codes", "datasets", "friction", "stiffness", "models", "solvers",
-          "analyses", "plots", "paper", "cli"}  # fmt: skip
+PUBLIC = {"geardyn", "errors", "status", "codes", "datasets", "friction", "stiffness",
+          "models", "solvers", "analyses", "plots", "paper", "cli"}  # fmt: skip
 USES_PUBLIC_ONLY = {"plots", "paper", "cli"}
 
 

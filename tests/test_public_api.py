@@ -38,6 +38,7 @@ PUBLIC_MODULES = {
     "geardyn.analyses", "geardyn.cli", "geardyn.datasets", "geardyn.errors", "geardyn.friction",
     "geardyn.models", "geardyn.paper", "geardyn.plots", "geardyn.solvers",
     "geardyn.status", "geardyn.stiffness",
+    "geardyn.paper.table2",
     "geardyn.plots.ltv", "geardyn.plots.mesh", "geardyn.plots.sweep", "geardyn.plots.time",
 }  # fmt: skip
 
