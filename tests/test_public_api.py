@@ -39,7 +39,6 @@ PUBLIC_MODULES = {
     "geardyn.models", "geardyn.paper", "geardyn.plots", "geardyn.solvers",
     "geardyn.status", "geardyn.stiffness",
     "geardyn.paper.table2",
-    "geardyn.plots.ltv", "geardyn.plots.mesh", "geardyn.plots.sweep", "geardyn.plots.time",
 }  # fmt: skip
 
 

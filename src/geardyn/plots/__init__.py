@@ -20,7 +20,7 @@ Sweeps
 """
 
 from ._figure import new_figure
-from .ltv import (
+from ._ltv import (
     floquet_plot,
     harmonic_balance_plot,
     periodic_response_plot,
@@ -28,9 +28,9 @@ from .ltv import (
     spectrum_grid_plot,
     subharmonic_plot,
 )
-from .mesh import mesh_plot
-from .sweep import sweep_plot
-from .time import sliding_velocity_plot, spectrum_plot, time_plot
+from ._mesh import mesh_plot
+from ._sweep import sweep_plot
+from ._time import sliding_velocity_plot, spectrum_plot, time_plot
 
 __all__ = [
     "new_figure",
