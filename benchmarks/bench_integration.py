@@ -44,7 +44,7 @@ def main() -> None:
         pair = base.replace(speed_rpm=rpm)
         exact = gd.periodic_response(pair).peak_to_peak
         for model in ("ltv", "nltv"):
-            for name, solver in (("rk4", RK4()), ("dopri5", DoPri5())):
+            for name, solver in ((s.name, s) for s in (RK4(), DoPri5())):
                 kw = dict(model=model, solver=solver, record=rec, threads=1)
                 t0, c0 = time.perf_counter(), time.process_time()
                 tr = gd.simulate(pair, cycles=cycles, **kw)
@@ -60,7 +60,7 @@ def main() -> None:
                 )
     npts = 200
     pairs = [base.replace(speed_rpm=float(r)) for r in np.linspace(500, 14000, npts)]
-    for name, solver in (("rk4", RK4()), ("dopri5", DoPri5())):
+    for name, solver in ((s.name, s) for s in (RK4(), DoPri5())):
         t0, c0 = time.perf_counter(), time.process_time()
         out = gd.simulate_many(pairs, model="ltv", cycles=300, solver=solver, record=rec)
         wall = time.perf_counter() - t0

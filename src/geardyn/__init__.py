@@ -14,11 +14,13 @@ Parameter studies
 Time integration (LTV and NLTV models, compiled batched engine)
     :func:`simulate`, :func:`simulate_many`, :class:`Trajectory`, :func:`l_delta`,
     :mod:`geardyn.models`, :mod:`geardyn.solvers`
+Vocabulary
+    :class:`Status`, :mod:`geardyn.codes` (the numeric codes of kernels and files)
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import analyses, friction, models, plots, solvers, stiffness
+from . import analyses, codes, friction, models, plots, solvers, stiffness
 from ._engine.simulation import simulate, simulate_many
 from ._engine.trajectory import Trajectory, l_delta
 from ._hb.hbm import HarmonicBalance, harmonic_balance
@@ -78,6 +80,7 @@ __all__ = [
     "HarmonicBalance",
     "subharmonic_determinant",
     "SubharmonicDeterminant",
+    "codes",
     "friction",
     "stiffness",
     "plots",

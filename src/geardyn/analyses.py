@@ -22,7 +22,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._model.pair import GearPair
+from .codes import FloquetKind, ModelCode
 from .errors import ParameterError
+from .models import RIGID_BODIES, Project
+from .solvers import SOLVERS, DoPri5
+from .status import Status
 
 __all__ = [
     "Analysis",
@@ -36,8 +40,8 @@ __all__ = [
     "register",
 ]
 
-#: Floquet kinds, in the order of their codes (see :func:`geardyn.floquet`)
-KINDS = ("stable", "period_doubling", "saddle_node", "complex", "failed")
+#: Floquet kinds, in the order of their codes (:class:`geardyn.codes.FloquetKind`)
+KINDS = FloquetKind.labels()
 
 
 @dataclass(frozen=True)
@@ -154,7 +158,8 @@ class Floquet(Analysis):
 
         b = floquet_many(list(pairs))
         kind = np.asarray(b.kind).astype(object)
-        status = np.where(kind == "failed", "failed", "ok").astype(object)
+        failed = kind == FloquetKind.FAILED.label
+        status = np.where(failed, Status.FAILED.value, Status.OK.value).astype(object)
         return {"spectral_radius": b.spectral_radius, "kind": kind, "status_floquet": status}
 
 
@@ -214,8 +219,8 @@ class _TimeIntegration(Analysis):
     p2p_cycles : int
         Peak-to-peak over this many final cycles (default 2: a period-doubled response
         counts fully).
-    solver : {"dopri5", "rk4"}
-        Integration scheme (see :mod:`geardyn.solvers`).
+    solver : str
+        Integration scheme, a name of :data:`geardyn.solvers.SOLVERS` ("rk4", "dopri5").
     rtol : float
         Relative tolerance of ``"dopri5"``.
     initial : {"static", "periodic", "shooting"}
@@ -237,7 +242,7 @@ class _TimeIntegration(Analysis):
     steady_state: bool = True
     steady_rtol: float = 1e-6
     p2p_cycles: int = 2
-    solver: str = "dopri5"
+    solver: str = DoPri5.name
     rtol: float = 1e-6
     initial: str = "static"
     model: ClassVar[str]
@@ -256,8 +261,8 @@ class _TimeIntegration(Analysis):
             ),
         )
         object.__setattr__(self, "rtol", check_real(f"{n}.rtol", self.rtol, lo=1e-14, hi=0.1))
-        if self.solver not in ("dopri5", "rk4"):
-            raise ParameterError(f"{n}.solver", self.solver, "'dopri5' or 'rk4'")
+        if not isinstance(self.solver, str) or self.solver not in SOLVERS:
+            raise ParameterError(f"{n}.solver", self.solver, f"one of {list(SOLVERS)}")
         if not isinstance(self.steady_state, bool):
             raise ParameterError(f"{n}.steady_state", self.steady_state, "true or false")
         if self.initial not in ("static", "periodic", "shooting"):
@@ -279,9 +284,10 @@ class _TimeIntegration(Analysis):
         }
 
     def _run_kwargs(self) -> dict[str, Any]:
-        from .solvers import RK4, DoPri5, Record, SteadyState
+        from .solvers import Record, SteadyState
 
-        solver = DoPri5(rtol=self.rtol) if self.solver == "dopri5" else RK4()
+        cls = SOLVERS[self.solver]
+        solver = cls(rtol=self.rtol) if cls is DoPri5 else cls()
         return {
             "cycles": self.cycles,
             "solver": solver,
@@ -339,7 +345,7 @@ def _periodic_starts(pairs: tuple[GearPair, ...]) -> tuple[tuple[float, float], 
     pb = periodic_many(list(pairs))
     out = []
     for p, st, x0 in zip(pairs, pb.status, pb.initial_state, strict=True):
-        ok = st == "ok" and bool(np.all(np.isfinite(x0)))
+        ok = st == Status.OK and bool(np.all(np.isfinite(x0)))
         out.append((float(x0[0]), float(x0[1])) if ok else initial_state(p, MeshCycle(p)))
     return tuple(out)
 
@@ -353,26 +359,25 @@ class LTV(_TimeIntegration):
     """
 
     name: ClassVar[str] = "ltv"
-    model: ClassVar[str] = "ltv"
+    model: ClassVar[str] = ModelCode.LTV.label
 
 
 @dataclass(frozen=True)
 class NLTV(_TimeIntegration):
     """NLTV peak-to-peak by time integration: ``p2p_nltv`` (m), ``cycles_nltv``,
-    ``status_nltv``; ``rigid_body`` as in :func:`geardyn.simulate` (default "project").
+    ``status_nltv``; ``rigid_body`` a name of :data:`geardyn.models.RIGID_BODIES`, as in
+    :func:`geardyn.simulate` (default "project").
     """
 
-    rigid_body: str = "project"
+    rigid_body: str = Project.name
     name: ClassVar[str] = "nltv"
-    model: ClassVar[str] = "nltv"
+    model: ClassVar[str] = ModelCode.NLTV.label
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.rigid_body not in ("project", "filter", "ground"):
-            raise ParameterError(
-                "NLTV.rigid_body", self.rigid_body, "'project', 'filter' or 'ground'"
-            )
-        if self.initial == "shooting" and self.rigid_body != "project":
+        if not isinstance(self.rigid_body, str) or self.rigid_body not in RIGID_BODIES:
+            raise ParameterError("NLTV.rigid_body", self.rigid_body, f"one of {list(RIGID_BODIES)}")
+        if self.initial == "shooting" and self.rigid_body != Project.name:
             raise ParameterError(
                 "NLTV.initial", self.initial, "'static' or 'periodic' unless rigid_body='project'"
             )

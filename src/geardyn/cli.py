@@ -9,6 +9,8 @@ import click
 import numpy as np
 
 from .errors import ParameterError
+from .models import MODELS, NLTV, RIGID_BODIES, Project
+from .solvers import SOLVERS, DoPri5
 
 
 def _friendly(fn):
@@ -197,15 +199,15 @@ def ltv(
 @_PAIR_ARG
 @_TABLE_OPT
 @_SET_OPT
-@click.option("--model", type=click.Choice(["ltv", "nltv"]), default="nltv", show_default=True)
+@click.option("--model", type=click.Choice(list(MODELS)), default=NLTV.name, show_default=True)
 @click.option(
     "--rigid-body",
-    type=click.Choice(["project", "filter", "ground"]),
+    type=click.Choice(list(RIGID_BODIES)),
     default=None,
-    help="NLTV rigid-body treatment [default: project].",
+    help=f"NLTV rigid-body treatment [default: {Project.name}].",
 )
 @click.option("--cycles", default=300, show_default=True, help="Mesh cycles (budget if --steady).")
-@click.option("--solver", type=click.Choice(["dopri5", "rk4"]), default="dopri5", show_default=True)
+@click.option("--solver", type=click.Choice(list(SOLVERS)), default=DoPri5.name, show_default=True)
 @click.option("--steady", is_flag=True, help="Stop once the response is periodic.")
 @click.option(
     "--record-cycles", default=20, show_default=True, help="Last cycles kept in the record."
@@ -231,7 +233,7 @@ def simulate(
     """
     from ._engine.simulation import simulate as _simulate
     from .plots import new_figure, spectrum_plot, time_plot
-    from .solvers import RK4, DoPri5, Record
+    from .solvers import Record
 
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
     tr = _simulate(
@@ -239,7 +241,7 @@ def simulate(
         model=model,
         rigid_body=rigid_body,
         cycles=cycles,
-        solver=RK4() if solver == "rk4" else DoPri5(),
+        solver=SOLVERS[solver](),
         steady_state=True if steady else None,
         record=Record(cycles=record_cycles),
     )

@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .codes import FrictionCode
 from .errors import ParameterError, check_real
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "Arctan",
     "KelleyLemanski",
     "from_dict",
+    "LAWS",
 ]
 
 
@@ -67,10 +69,11 @@ class FrictionLaw(abc.ABC):
     hashable dataclasses validated at construction.
     """
 
-    #: Short name used in TOML files and ``to_dict`` (``law = "coulomb"``).
+    #: Short name used in TOML files and ``to_dict`` (``law = "coulomb"``; a key of
+    #: :data:`LAWS`).
     law: ClassVar[str]
-    #: Integer code used by the compiled engine.
-    code: ClassVar[int]
+    #: Code used by the compiled engine.
+    code: ClassVar[FrictionCode]
     #: True if the law needs :class:`ContactConditions`.
     needs_conditions: ClassVar[bool] = False
     #: True if mu is constant between sign changes of V_s (closed forms apply).
@@ -105,8 +108,8 @@ class FrictionLaw(abc.ABC):
 class NoFriction(FrictionLaw):
     """Frictionless teeth: ``mu = 0``."""
 
-    law: ClassVar[str] = "none"
-    code: ClassVar[int] = 0
+    law: ClassVar[str] = FrictionCode.NONE.label
+    code: ClassVar[FrictionCode] = FrictionCode.NONE
     piecewise_constant: ClassVar[bool] = True
 
     def mu(self, sliding_velocity, conditions=None):
@@ -124,8 +127,8 @@ class Coulomb(FrictionLaw):
     """
 
     mu0: float = 0.1
-    law: ClassVar[str] = "coulomb"
-    code: ClassVar[int] = 1
+    law: ClassVar[str] = FrictionCode.COULOMB.label
+    code: ClassVar[FrictionCode] = FrictionCode.COULOMB
     piecewise_constant: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -161,8 +164,8 @@ class Arctan(FrictionLaw):
 
     mu0: float = 0.1
     v0: float = 0.01
-    law: ClassVar[str] = "arctan"
-    code: ClassVar[int] = 2
+    law: ClassVar[str] = FrictionCode.ARCTAN.label
+    code: ClassVar[FrictionCode] = FrictionCode.ARCTAN
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mu0", check_real("Arctan.mu0", self.mu0, lo=0.0))
@@ -231,8 +234,8 @@ class KelleyLemanski(FrictionLaw):
     c3: float = 0.02
     v_min: float = 0.01
     mu_max: float = 0.2
-    law: ClassVar[str] = "kelley_lemanski"
-    code: ClassVar[int] = 3
+    law: ClassVar[str] = FrictionCode.KELLEY_LEMANSKI.label
+    code: ClassVar[FrictionCode] = FrictionCode.KELLEY_LEMANSKI
     needs_conditions: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -290,7 +293,9 @@ class KelleyLemanski(FrictionLaw):
         )
 
 
-_LAWS: dict[str, type[FrictionLaw]] = {
+#: The friction laws by name ("none", "coulomb", "arctan", "kelley_lemanski"): the one
+#: list of law names (TOML files, ``to_dict``).
+LAWS: dict[str, type[FrictionLaw]] = {
     cls.law: cls for cls in (NoFriction, Coulomb, Arctan, KelleyLemanski)
 }
 
@@ -301,9 +306,9 @@ def from_dict(d: dict[str, Any], *, where: str = "friction") -> FrictionLaw:
 
     d = dict(d)
     name = d.pop("law", None)
-    if name not in _LAWS:
-        raise ConfigError(f"{where}.law", name, f"one of {sorted(_LAWS)}")
-    cls = _LAWS[name]
+    if name not in LAWS:
+        raise ConfigError(f"{where}.law", name, f"one of {list(LAWS)}")
+    cls = LAWS[name]
     allowed = [f for f in cls.__dataclass_fields__ if not f.startswith("_")]  # type: ignore[attr-defined]
     for key in d:
         if key not in allowed:

@@ -54,6 +54,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .codes import ModelCode, RigidBodyCode
 from .errors import ParameterError, check_int, check_real
 
 __all__ = [
@@ -66,20 +67,28 @@ __all__ = [
     "Ground",
     "make_model",
     "butterworth_coefficients",
+    "MODELS",
+    "RIGID_BODIES",
 ]
 
 
 class RigidBody:
-    """Base class of the rigid-body treatments of the NLTV model."""
+    """Base class of the rigid-body treatments of the NLTV model.
+
+    ``name`` is the treatment's word in the API and in files (a key of
+    :data:`RIGID_BODIES`), ``code`` its code in the compiled engine.
+    """
 
     name: ClassVar[str]
+    code: ClassVar[RigidBodyCode]
 
 
 @dataclass(frozen=True)
 class Project(RigidBody):
     """Vibratory velocities from ``delta'`` by the elastic mode shape (one DOF)."""
 
-    name: ClassVar[str] = "project"
+    name: ClassVar[str] = RigidBodyCode.PROJECT.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.PROJECT
 
 
 @dataclass(frozen=True)
@@ -100,7 +109,8 @@ class Filter(RigidBody):
 
     order: int = 4
     cutoff: float = 0.05
-    name: ClassVar[str] = "filter"
+    name: ClassVar[str] = RigidBodyCode.FILTER.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.FILTER
 
     def __post_init__(self) -> None:
         n = check_int("Filter.order", self.order, lo=1)
@@ -151,7 +161,8 @@ class Ground(RigidBody):
     frequency_ratio: float = 0.05
     damping_ratio: float = 0.5
     damper: str = "rigid_body"
-    name: ClassVar[str] = "ground"
+    name: ClassVar[str] = RigidBodyCode.GROUND.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.GROUND
 
     def __post_init__(self) -> None:
         if self.stiffness is not None:
@@ -181,20 +192,22 @@ class Ground(RigidBody):
 
 
 class Model:
-    """Base class of the time-integration models."""
+    """Base class of the time-integration models (``name``: a key of :data:`MODELS`)."""
 
     name: ClassVar[str]
+    code: ClassVar[ModelCode]
 
 
 @dataclass(frozen=True)
 class LTV(Model):
     """Linear time-varying model: friction from the kinematic sliding velocity (eq. 6/7)."""
 
-    name: ClassVar[str] = "ltv"
+    name: ClassVar[str] = ModelCode.LTV.label
+    code: ClassVar[ModelCode] = ModelCode.LTV
 
     @property
     def label(self) -> str:
-        return "ltv"
+        return self.name
 
 
 @dataclass(frozen=True)
@@ -208,7 +221,8 @@ class NLTV(Model):
     """
 
     rigid_body: RigidBody = Project()
-    name: ClassVar[str] = "nltv"
+    name: ClassVar[str] = ModelCode.NLTV.label
+    code: ClassVar[ModelCode] = ModelCode.NLTV
 
     def __post_init__(self) -> None:
         if not isinstance(self.rigid_body, RigidBody):
@@ -221,11 +235,16 @@ class NLTV(Model):
         return f"nltv/{self.rigid_body.name}"
 
 
-_RIGID = {"project": Project, "filter": Filter, "ground": Ground}
+#: The models by name ("ltv", "nltv"): the one list of model names.
+MODELS: dict[str, type[Model]] = {cls.name: cls for cls in (LTV, NLTV)}
+#: The rigid-body treatments by name ("project", "filter", "ground"): the one list of their
+#: names (command line, analyses, stored trajectories).
+RIGID_BODIES: dict[str, type[RigidBody]] = {cls.name: cls for cls in (Project, Filter, Ground)}
 
 
 def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None = None) -> Model:
-    """The model object for ``model`` ("ltv", "nltv" or a :class:`Model`) and ``rigid_body``.
+    """The model object for ``model`` (a name of :data:`MODELS` or a :class:`Model`) and
+    ``rigid_body`` (a name of :data:`RIGID_BODIES` or a :class:`RigidBody`).
 
     Raises
     ------
@@ -241,7 +260,7 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
                 )
             return NLTV(rigid_body=_rigid(rigid_body))
         return model
-    if model == "ltv":
+    if model == LTV.name:
         if rigid_body is not None:
             raise ParameterError(
                 "rigid_body",
@@ -250,18 +269,18 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
                 "the LTV model has no rigid-body motion to treat",
             )
         return LTV()
-    if model == "nltv":
-        return NLTV(rigid_body=_rigid("project" if rigid_body is None else rigid_body))
-    raise ParameterError("model", model, "'ltv', 'nltv' or a geardyn.models.Model")
+    if model == NLTV.name:
+        return NLTV(rigid_body=_rigid(Project() if rigid_body is None else rigid_body))
+    raise ParameterError("model", model, f"one of {list(MODELS)} or a geardyn.models.Model")
 
 
 def _rigid(rb: str | RigidBody) -> RigidBody:
     if isinstance(rb, RigidBody):
         return rb
-    if isinstance(rb, str) and rb in _RIGID:
-        return _RIGID[rb]()
+    if isinstance(rb, str) and rb in RIGID_BODIES:
+        return RIGID_BODIES[rb]()
     raise ParameterError(
-        "rigid_body", rb, f"one of {sorted(_RIGID)} or a Project/Filter/Ground object"
+        "rigid_body", rb, f"one of {list(RIGID_BODIES)} or a Project/Filter/Ground object"
     )
 
 

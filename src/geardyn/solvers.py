@@ -18,15 +18,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .codes import Scheme
 from .errors import ParameterError, check_int, check_real
 
-__all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record"]
+__all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS"]
 
 
 class Solver:
-    """Base class of the time-integration schemes (contract: frozen, validated options)."""
+    """Base class of the time-integration schemes (contract: frozen, validated options).
 
-    scheme: ClassVar[int]
+    ``name`` is the scheme's word in the API and in files (a key of :data:`SOLVERS`),
+    ``scheme`` its code in the compiled engine.
+    """
+
+    scheme: ClassVar[Scheme]
     name: ClassVar[str]
 
 
@@ -71,8 +76,8 @@ class RK4(Solver):
     steps_per_segment: int | None = None
     pitch_grading: bool = True
     tabulate: bool = True
-    scheme: ClassVar[int] = 0
-    name: ClassVar[str] = "rk4"
+    scheme: ClassVar[Scheme] = Scheme.RK4
+    name: ClassVar[str] = Scheme.RK4.label
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -122,13 +127,18 @@ class DoPri5(Solver):
     rtol: float = 1e-8
     atol: float = 1e-14
     max_steps: int = 50_000_000
-    scheme: ClassVar[int] = 1
-    name: ClassVar[str] = "dopri5"
+    scheme: ClassVar[Scheme] = Scheme.DOPRI5
+    name: ClassVar[str] = Scheme.DOPRI5.label
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rtol", check_real("DoPri5.rtol", self.rtol, lo=1e-14, hi=0.1))
         object.__setattr__(self, "atol", check_real("DoPri5.atol", self.atol, lo=0.0, lo_open=True))
         object.__setattr__(self, "max_steps", check_int("DoPri5.max_steps", self.max_steps, lo=1))
+
+
+#: The solvers by name ("rk4", "dopri5"): the one list of solver names (command line,
+#: analyses, stored trajectories).
+SOLVERS: dict[str, type[Solver]] = {cls.name: cls for cls in (RK4, DoPri5)}
 
 
 @dataclass(frozen=True)

@@ -8,11 +8,17 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from .codes import StatusCode
+
 __all__ = ["Status"]
 
 
 class Status(StrEnum):
-    """Outcome of one run (compares equal to its string value)."""
+    """Outcome of one run (compares equal to its string value).
+
+    The statuses are the one list of status names; :attr:`code` is the integer the
+    kernels return and files store (:class:`geardyn.codes.StatusCode`).
+    """
 
     OK = "ok"
     #: the response grew past the divergence threshold (parametric instability or resonance)
@@ -28,6 +34,16 @@ class Status(StrEnum):
     def hint(self) -> str:
         """What to try when a run ends with this status."""
         return _HINTS[self]
+
+    @property
+    def code(self) -> StatusCode:
+        """The status as an integer code."""
+        return StatusCode[self.name]
+
+    @classmethod
+    def from_code(cls, code: int) -> Status:
+        """The status of an integer code (as returned by the kernels)."""
+        return cls[StatusCode(code).name]
 
 
 _HINTS = {

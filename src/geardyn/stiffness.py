@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._model import series as _series
 from .errors import ConfigError, ParameterError, check_real
 
-__all__ = ["StiffnessModel", "Rectangular", "FourierSeries", "Sampled", "from_dict"]
+__all__ = ["StiffnessModel", "Rectangular", "FourierSeries", "Sampled", "from_dict", "MODELS"]
 
 
 class StiffnessModel(abc.ABC):
@@ -36,7 +36,10 @@ class StiffnessModel(abc.ABC):
     depend on it ignore it.
     """
 
+    #: Short name used in TOML files and ``to_dict`` (a key of :data:`MODELS`).
     model: ClassVar[str]
+    #: The parameter keys of ``to_dict`` / ``from_dict`` besides ``model``.
+    keys: ClassVar[tuple[str, ...]] = ()
     #: True if k is constant between breakpoints (the exact LTV solution applies).
     piecewise_constant: ClassVar[bool] = False
 
@@ -83,6 +86,7 @@ class Rectangular(StiffnessModel):
     k_max: float = 7.20e8
     k_ratio: float = 1.667
     model: ClassVar[str] = "rectangular"
+    keys: ClassVar[tuple[str, ...]] = ("k_max", "k_ratio")
     piecewise_constant: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -158,6 +162,7 @@ class FourierSeries(StiffnessModel):
     a: tuple[float, ...] = ()
     b: tuple[float, ...] = ()
     model: ClassVar[str] = "fourier"
+    keys: ClassVar[tuple[str, ...]] = ("mean", "a", "b")
 
     def __init__(self, mean: float, a: ArrayLike = (), b: ArrayLike = ()) -> None:
         object.__setattr__(
@@ -219,6 +224,7 @@ class Sampled(StiffnessModel):
 
     samples: tuple[float, ...] = ()
     model: ClassVar[str] = "sampled"
+    keys: ClassVar[tuple[str, ...]] = ("values",)
 
     def __init__(self, values: ArrayLike) -> None:
         s = _as_tuple("Sampled.values", values, min_len=2)
@@ -251,19 +257,23 @@ class Sampled(StiffnessModel):
         return {"model": self.model, "values": list(self.samples)}
 
 
+#: The stiffness models by name ("rectangular", "fourier", "sampled"): the one list of
+#: model names (TOML files, ``to_dict``).
+MODELS: dict[str, type[StiffnessModel]] = {
+    cls.model: cls for cls in (Rectangular, FourierSeries, Sampled)
+}
+
+
 def from_dict(d: dict[str, Any], *, where: str = "stiffness") -> StiffnessModel:
     """Build a model from ``{"model": name, **parameters}`` (as written by ``to_dict``)."""
     d = dict(d)
     name = d.pop("model", None)
-    table: dict[str, tuple[type[StiffnessModel], tuple[str, ...]]] = {
-        "rectangular": (Rectangular, ("k_max", "k_ratio")),
-        "fourier": (FourierSeries, ("mean", "a", "b")),
-        "sampled": (Sampled, ("values",)),
-    }
-    if name not in table:
-        raise ConfigError(f"{where}.model", name, f"one of {sorted(table)}")
-    cls, keys = table[name]
+    if name not in MODELS:
+        raise ConfigError(f"{where}.model", name, f"one of {list(MODELS)}")
+    cls = MODELS[name]
     for key in d:
-        if key not in keys:
-            raise ConfigError(f"{where}.{key}", d[key], f"a key of model {name!r}: {list(keys)}")
+        if key not in cls.keys:
+            raise ConfigError(
+                f"{where}.{key}", d[key], f"a key of model {name!r}: {list(cls.keys)}"
+            )
     return cls(**d)

@@ -19,7 +19,11 @@ State vector ``x``
     (output only, not fed back); rigid body "ground": 2 the rigid-body coordinate s (m),
     3 its velocity ds/dt (m/s).
 
-The layout constants below are shared with ``_pack`` (which fills the arrays).
+The layout constants below (offsets into the packed arrays) are shared with ``pack``,
+which fills the arrays. The integer codes stored in them and compared here -- model,
+rigid-body treatment, friction law, stiffness form, step grading, friction mode, status,
+failure -- are those of :mod:`geardyn.codes`, read here through int aliases (``_RB_GROUND``
+is ``int(RigidBodyCode.GROUND)``).
 """
 
 from __future__ import annotations
@@ -29,6 +33,18 @@ import math
 import numpy as np
 from numba import carray, njit, prange, types
 from numba.extending import intrinsic
+
+from ..codes import (
+    FailureCode,
+    FrictionCode,
+    FrictionMode,
+    ModelCode,
+    RigidBodyCode,
+    Scheme,
+    StatusCode,
+    StepGrading,
+    StiffnessForm,
+)
 
 # ----------------------------------------------------------------- float parameters P
 P_TC = 0  # mesh period t_c, s
@@ -63,10 +79,10 @@ P_CR = 28  # ground: damping of the rigid-body coordinate, N s/m
 NP = 29
 
 # ------------------------------------------------------------------- int parameters IP
-Q_MODEL = 0  # 0 ltv, 1 nltv
-Q_RB = 1  # 0 project, 1 filter, 2 ground
-Q_FRIC = 2  # 0 none, 1 coulomb, 2 arctan, 3 kelley-lemanski
-Q_KCODE = 3  # 0 piecewise linear per segment, 1 Fourier series
+Q_MODEL = 0  # ModelCode
+Q_RB = 1  # RigidBodyCode
+Q_FRIC = 2  # FrictionCode
+Q_KCODE = 3  # StiffnessForm
 Q_NKH = 4  # stiffness harmonics
 Q_NTE = 5  # static TE harmonics (-1: no static TE)
 Q_NSEG = 6  # segments per cycle
@@ -96,20 +112,20 @@ F_S0 = 6  # sign of the kinematic sliding velocity of pair 0 on the segment
 F_S1 = 7  # sign of the kinematic sliding velocity of pair 1
 F_M = 8  # RK4 steps in the segment (uniform + graded)
 F_MU = 9  # RK4: uniform steps
-F_GR = 10  # RK4: 0 uniform, 1 graded toward the segment end, 2 graded from its start
+F_GR = 10  # RK4: StepGrading of the segment
 F_HG = 11  # RK4: smallest graded step, s (steps grow by 2 away from the graded end)
 F_GL = 12  # RK4: total length of the graded steps, s
 NSF = 13
 
 # --------------------------------------------------------------- integer outputs OI
-O_STATUS = 0  # 0 ok, 1 diverged, 2 not converged, 4 failed
+O_STATUS = 0  # StatusCode
 O_NCYC = 1  # completed cycles
 O_STEPS = 2
 O_EVALS = 3
 O_EVENTS = 4
 O_REJECTS = 5
 O_PERIOD = 6  # period found by the steady-state test (0: none)
-O_FAIL = 7  # failure detail: 1 step underflow, 2 step budget, 3 event storm, 4 non-finite
+O_FAIL = 7  # FailureCode (the detail of a FAILED run)
 NOI = 8
 
 # record variables
@@ -138,10 +154,35 @@ C_V0 = 12  # kinematic sliding velocity xi_g Omega_g - xi_p Omega_p, m/s
 C_V1 = 13
 NC = 14
 
-ST_OK = 0
-ST_DIVERGED = 1
-ST_NOT_CONVERGED = 2
-ST_FAILED = 4
+# ------------------------------------------------------------------------ codes
+# The codes of geardyn.codes as plain ints: numba types every IntEnum member as a type of
+# its own, which doubled the compile time of the drivers; an int global compiles as a
+# constant. (tests/test_codes.py checks each alias against its enum.)
+_MODEL_LTV = int(ModelCode.LTV)
+_MODEL_NLTV = int(ModelCode.NLTV)
+_RB_PROJECT = int(RigidBodyCode.PROJECT)
+_RB_FILTER = int(RigidBodyCode.FILTER)
+_RB_GROUND = int(RigidBodyCode.GROUND)
+_FR_COULOMB = int(FrictionCode.COULOMB)
+_FR_ARCTAN = int(FrictionCode.ARCTAN)
+_FR_KELLEY_LEMANSKI = int(FrictionCode.KELLEY_LEMANSKI)
+_K_PIECEWISE_LINEAR = int(StiffnessForm.PIECEWISE_LINEAR)
+_GR_UNIFORM = int(StepGrading.UNIFORM)
+_GR_TO_END = int(StepGrading.TO_END)
+_MODE_NEGATIVE = int(FrictionMode.NEGATIVE)
+_MODE_STICK = int(FrictionMode.STICK)
+_MODE_POSITIVE = int(FrictionMode.POSITIVE)
+_MODE_UNCLASSIFIED = int(FrictionMode.UNCLASSIFIED)
+_SCHEME_RK4 = int(Scheme.RK4)
+_SCHEME_DOPRI5 = int(Scheme.DOPRI5)
+_ST_OK = int(StatusCode.OK)
+_ST_DIVERGED = int(StatusCode.DIVERGED)
+_ST_NOT_CONVERGED = int(StatusCode.NOT_CONVERGED)
+_ST_FAILED = int(StatusCode.FAILED)
+_FAIL_NONE = int(FailureCode.NONE)
+_FAIL_STEP_UNDERFLOW = int(FailureCode.STEP_UNDERFLOW)
+_FAIL_STEP_BUDGET = int(FailureCode.STEP_BUDGET)
+_FAIL_EVENT_STORM = int(FailureCode.EVENT_STORM)
 
 _TWO_PI = 2.0 * math.pi
 _TWO_OVER_PI = 2.0 / math.pi
@@ -253,7 +294,7 @@ def _coeffs_py(t, j, p, ip, seg, kf, ef):
     ``C_*`` (a tuple, so that the inlined right-hand side keeps them in registers)."""
     tc = p[P_TC]
     tau = t / tc
-    if ip[Q_KCODE] == 0:
+    if ip[Q_KCODE] == _K_PIECEWISE_LINEAR:
         k = seg[j, F_K0] + seg[j, F_K1] * (tau - seg[j, F_T0])
     else:
         k = _series(kf, ip[Q_NKH], tau)
@@ -269,7 +310,7 @@ def _coeffs_py(t, j, p, ip, seg, kf, ef):
     xig1 = p[P_L] - xip1
     r0 = 0.0
     r1 = 0.0
-    if ip[Q_MODEL] == 1 and ip[Q_RB] >= 1:  # only "filter" and "ground" use them
+    if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:  # filter, ground
         r0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
         r1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
     return (
@@ -327,12 +368,12 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     fr = ip[Q_FRIC]
     nord = ip[Q_FORD]
     u = 0.0
-    if nl == 1:
-        if rb == 1:
+    if nl == _MODEL_NLTV:
+        if rb == _RB_FILTER:
             u = x[1 + nord]
-        elif rb == 2:
+        elif rb == _RB_GROUND:
             u = x[3]
-    rho = 1.0 if (nl == 1 and rb >= 1) else 0.0
+    rho = 1.0 if (nl == _MODEL_NLTV and rb != _RB_PROJECT) else 0.0
     me = p[P_ME]
     mr = p[P_MR]
 
@@ -340,7 +381,7 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     n1 = seg[j, F_N1]
     r0 = cr0  # zero unless rho > 0: the rigid-body velocity enters V_s
     r1 = cr1
-    if nl == 1:
+    if nl == _MODEL_NLTV:
         vs0 = vs0 - w0 * v - r0 * u
         vs1 = vs1 - w1 * v - r1 * u
     aux[4] = vs0 if n0 > 0.0 else 0.0
@@ -360,29 +401,29 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
         xip = xip0 if i == 0 else xip1
         xig = xig0 if i == 0 else xig1
         mu = 0.0
-        if fr == 2:
+        if fr == _FR_ARCTAN:
             mu = fp[0] * _TWO_OVER_PI * math.atan(vs / fp[1])
-        elif fr == 1 or fr == 3:
-            if fr == 1:
+        elif fr == _FR_COULOMB or fr == _FR_KELLEY_LEMANSKI:
+            if fr == _FR_COULOMB:
                 g0 = fp[0]
             else:
                 g0 = _kl_mag(vs, ni, xip, xig, p, fp)
             aux[2 + i] = g0
-            if nl == 0:
+            if nl == _MODEL_LTV:
                 mu = seg[j, F_S0 + i] * g0
             else:
                 m = modes[i]
-                if m == 0:
-                    if fr == 3:
+                if m == _MODE_STICK:
+                    if fr == _FR_KELLEY_LEMANSKI:
                         aux[2 + i] = _kl_mag(0.0, ni, xip, xig, p, fp)
                     if i == 0:
                         stuck0 = True
                     else:
                         stuck1 = True
                     continue
-                if m == 2:  # not yet classified: follow the sign of V_s
+                if m == _MODE_UNCLASSIFIED:  # follow the sign of V_s
                     mu = g0 if vs > 0.0 else (-g0 if vs < 0.0 else 0.0)
-                else:
+                else:  # sliding: the mode is the sign of V_s
                     mu = m * g0
         aux[i] = mu
         if i == 0:
@@ -393,7 +434,7 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
             qr += mu * ni * r1
 
     qsp = 0.0
-    if nl == 1 and rb == 2:
+    if nl == _MODEL_NLTV and rb == _RB_GROUND:
         thg = -p[P_AG] * delta + x[2] * p[P_IRG]
         dthg = -p[P_AG] * v + x[3] * p[P_IRG]
         qsp = -p[P_KT] * thg - p[P_CT] * dthg
@@ -401,13 +442,13 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     ua = 0.0  # rigid-body acceleration
     du = 0.0  # derivative of the velocity u used in V_s
     fsum = 0.0
-    if nl == 1 and rb == 1:
+    if nl == _MODEL_NLTV and rb == _RB_FILTER:
         ua = qr / mr
         wc = p[P_WC]
         for kk in range(nord):
             fsum += flt[kk] * x[2 + kk]
         du = ua - wc * fsum
-    elif nl == 1 and rb == 2:
+    elif nl == _MODEL_NLTV and rb == _RB_GROUND:
         ua = (qr + qsp * p[P_IRG] - p[P_CR] * x[3]) / mr
         du = ua
 
@@ -452,13 +493,13 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     aux[7] = qr
     dx[0] = v
     dx[1] = acc
-    if nl == 1 and rb == 1:
+    if nl == _MODEL_NLTV and rb == _RB_FILTER:
         wc = p[P_WC]
         for kk in range(nord - 1):
             dx[2 + kk] = wc * x[3 + kk]
         dx[1 + nord] = du
         dx[2 + nord] = ua
-    elif nl == 1 and rb == 2:
+    elif nl == _MODEL_NLTV and rb == _RB_GROUND:
         dx[2] = x[3]
         dx[3] = du
 
@@ -485,11 +526,11 @@ def _sliding_velocity(i, t, x, p, ip):
     xip = p[P_XIA] + (tau + 1.0 - i) * p[P_PB]
     xig = p[P_L] - xip
     vs = xig * p[P_WG] - xip * p[P_WP]
-    if ip[Q_MODEL] == 1:
+    if ip[Q_MODEL] == _MODEL_NLTV:
         u = 0.0
-        if ip[Q_RB] == 1:
+        if ip[Q_RB] == _RB_FILTER:
             u = x[1 + ip[Q_FORD]]
-        elif ip[Q_RB] == 2:
+        elif ip[Q_RB] == _RB_GROUND:
             u = x[3]
         w = p[P_AP] * xip + p[P_AG] * xig
         r = xip * p[P_IRP] - xig * p[P_IRG]
@@ -503,7 +544,7 @@ def _project_stuck(t, x, j, p, ip, seg, modes):
     ns = 0
     ii = -1
     for i in range(2):
-        if modes[i] == 0 and seg[j, F_N0 + i] > 0.0:
+        if modes[i] == _MODE_STICK and seg[j, F_N0 + i] > 0.0:
             ns += 1
             ii = i
     if ns != 1:
@@ -519,30 +560,31 @@ def _project_stuck(t, x, j, p, ip, seg, modes):
 @njit(cache=True, inline="always")
 def _gval(i, modes, aux):
     """Event function of pair ``i``: > 0 while its friction mode is consistent."""
-    if modes[i] == 0:
+    if modes[i] == _MODE_STICK:
         return aux[2 + i] - abs(aux[i])
-    if modes[i] == 1:
+    if modes[i] == _MODE_POSITIVE:
         return aux[4 + i]
-    if modes[i] == -1:
+    if modes[i] == _MODE_NEGATIVE:
         return -aux[4 + i]
     return 1.0
 
 
 @njit(cache=True)
 def _try_stick(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """V_s of pair ``i`` is zero: stick (mode 0) if the Filippov condition holds."""
+    """V_s of pair ``i`` is zero: stick if the Filippov condition holds."""
     old = modes[i]
     other = 1 - i
-    if ip[Q_RB] == 0 and modes[other] == 0 and seg[j, F_N0 + other] > 0.0:
+    if ip[Q_RB] == _RB_PROJECT and modes[other] == _MODE_STICK and seg[j, F_N0 + other] > 0.0:
         # one velocity cannot hold two sliding velocities at zero: cross
-        modes[i] = -old if (old == 1 or old == -1) else 1
+        sliding = old == _MODE_POSITIVE or old == _MODE_NEGATIVE
+        modes[i] = -old if sliding else _MODE_POSITIVE
         return
-    modes[i] = 0
+    modes[i] = _MODE_STICK
     _rhs(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
     mus = aux[i]
     if abs(mus) <= aux[2 + i]:
         return
-    new = 1 if mus > 0.0 else -1
+    new = _MODE_POSITIVE if mus > 0.0 else _MODE_NEGATIVE
     if new == old:
         new = -old
     modes[i] = new
@@ -553,22 +595,22 @@ def _segment_modes(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
     """Classify the friction mode of each pair at the start of segment ``j``."""
     for i in range(2):
         if not seg[j, F_N0 + i] > 0.0:
-            modes[i] = 2
+            modes[i] = _MODE_UNCLASSIFIED
             continue
         m = modes[i]
-        if m == 0:
+        if m == _MODE_STICK:
             _rhs(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
             if abs(aux[i]) > aux[2 + i] * (1.0 + 1e-12):
-                modes[i] = 1 if aux[i] > 0.0 else -1
+                modes[i] = _MODE_POSITIVE if aux[i] > 0.0 else _MODE_NEGATIVE
         else:
             vs = _sliding_velocity(i, t, x, p, ip)
-            if m == 2:
+            if m == _MODE_UNCLASSIFIED:
                 if vs > 0.0:
-                    modes[i] = 1
+                    modes[i] = _MODE_POSITIVE
                 elif vs < 0.0:
-                    modes[i] = -1
+                    modes[i] = _MODE_NEGATIVE
                 else:
-                    modes[i] = 1
+                    modes[i] = _MODE_POSITIVE
                     _try_stick(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
             elif m * vs < 0.0:
                 _try_stick(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
@@ -698,13 +740,13 @@ def _rk4_boundary(seg, j, s, t_a, t_b):
     if s <= 0:
         return t_a
     gr = int(seg[j, F_GR])
-    if gr == 0:
+    if gr == _GR_UNIFORM:
         return t_a + s * ((t_b - t_a) / m)
     mu = int(seg[j, F_MU])
     kg = m - mu
     hg = seg[j, F_HG]
     g = seg[j, F_GL]  # graded length hg (1 + 2 + ... + 2^(kg-1))
-    if gr == 1:
+    if gr == _GR_TO_END:
         if s <= mu:
             return t_a + s * ((t_b - t_a - g) / mu)
         return t_b - hg * (math.ldexp(1.0, m - s) - 1.0)
@@ -815,11 +857,11 @@ def _store_sample(rec, row, x, aux, ip):
     rec[row, R_DDELTA] = x[1]
     u = 0.0
     extra = 0.0
-    if ip[Q_MODEL] == 1:
-        if ip[Q_RB] == 1:
+    if ip[Q_MODEL] == _MODEL_NLTV:
+        if ip[Q_RB] == _RB_FILTER:
             u = x[1 + ip[Q_FORD]]
             extra = x[2 + ip[Q_FORD]]
-        elif ip[Q_RB] == 2:
+        elif ip[Q_RB] == _RB_GROUND:
             u = x[3]
             extra = x[2]
     rec[row, R_U] = u
@@ -870,15 +912,18 @@ def _steady(n, x, hist, nhist, cmax, cmin, p, ip):
     p2p = cmax[n] - cmin[n]
     tol = p[P_SSRTOL] * p2p + p[P_SSATOL]
     wv = p[P_VREF]
+    nltv = ip[Q_MODEL] == _MODEL_NLTV
+    drift = nltv and ip[Q_RB] == _RB_FILTER  # state 2 + order: the raw drift
+    coord = nltv and ip[Q_RB] == _RB_GROUND  # state 2: the coordinate s, m
     for per in range(1, ip[Q_SSPER] + 1):
         if nhist < per:
             break
         d = 0.0
         for i in range(nx):
-            if ip[Q_MODEL] == 1 and ip[Q_RB] == 1 and i == 2 + ip[Q_FORD]:
+            if drift and i == 2 + ip[Q_FORD]:
                 continue  # raw rigid-body drift is not periodic
             dx = abs(x[i] - hist[per - 1, i])
-            if i != 0 and not (ip[Q_RB] == 2 and i == 2 and ip[Q_MODEL] == 1):
+            if i != 0 and not (coord and i == 2):
                 dx = dx / wv
             if dx > d:
                 d = dx
@@ -915,7 +960,7 @@ def _check_events(modes, aux, j, seg, hit):
     nh = 0
     for i in range(2):
         hit[i] = 0
-        if seg[j, F_N0 + i] > 0.0 and modes[i] != 2:
+        if seg[j, F_N0 + i] > 0.0 and modes[i] != _MODE_UNCLASSIFIED:
             if _gval(i, modes, aux) < 0.0:
                 hit[i] = 1
                 nh += 1
@@ -925,7 +970,7 @@ def _check_events(modes, aux, j, seg, hit):
 @njit(cache=True)
 def _trial(scheme, t, h, x, kt, xt, tmp, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux, atolv):
     """A step of size h from (t, x) (slope kt[0]); state in xt, slope at its end in ft."""
-    if scheme == 0:
+    if scheme == _SCHEME_RK4:
         _rk4_step(t, h, x, kt, xt, tmp, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
         _rhs(t + h, xt, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
     else:
@@ -1063,19 +1108,19 @@ def _event_locate(
 def _switch_mode(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
     """New friction mode of pair ``i`` at an event (aux holds the values just past it)."""
     old = modes[i]
-    if old == 0:
-        modes[i] = 1 if aux[i] > 0.0 else -1
+    if old == _MODE_STICK:
+        modes[i] = _MODE_POSITIVE if aux[i] > 0.0 else _MODE_NEGATIVE
     else:
         _try_stick(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
     return old
 
 
 # ========================================================================= drivers
-_SCHEME = -1  # set per compiled copy of _point_py (see _variant): 0 RK4, 1 DoPri5
+_SCHEME = -1  # set per compiled copy of _point_py (see _variant): _SCHEME_RK4 or _SCHEME_DOPRI5
 
 
 def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf):
-    """Integrate one trajectory with the scheme ``_SCHEME`` (0 RK4, 1 DoPri5)."""
+    """Integrate one trajectory with the scheme ``_SCHEME`` (a :class:`~geardyn.codes.Scheme`)."""
     scheme = _SCHEME
     nx = ip_[Q_NX]
     nper = max(ip_[Q_SSPER], 1)
@@ -1084,14 +1129,14 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     kt_ = np.zeros((7, nx))  # stages of the event-location trial steps
     hist_ = np.zeros((nper, nx))
     aux_ = np.zeros(8)
-    usetab = scheme == 0 and ip_[Q_TAB] == 1
+    usetab = scheme == _SCHEME_RK4 and ip_[Q_TAB] == 1
     nst = _rk4_steps(seg_, ip_) if usetab else 1
     tab_ = np.zeros(3 * NC * nst)
     tt_ = np.zeros(nst)
     sb_ = np.zeros(max(ip_[Q_NSEG], 1), dtype=np.int64)
     if usetab:
         _rk4_table(p_, ip_, seg_, kf_, ef_, tab_, tt_, sb_)
-    modes_ = np.full(2, 2, dtype=np.int64)
+    modes_ = np.full(2, _MODE_UNCLASSIFIED, dtype=np.int64)
     hit_ = np.zeros(2, dtype=np.int64)
     p = _borrow1(p_)
     ip = _borrow1(ip_)
@@ -1129,11 +1174,11 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
 
     atolv[0] = p[P_ATOL]
     atolv[1] = p[P_ATOL] * p[P_VREF]
-    if ip[Q_MODEL] == 1 and ip[Q_RB] == 1:
+    if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] == _RB_FILTER:
         for i in range(ip[Q_FORD]):
             atolv[2 + i] = p[P_ATOL] * p[P_VREF]
         atolv[2 + ip[Q_FORD]] = 0.0  # raw drift: not error-controlled
-    elif ip[Q_MODEL] == 1 and ip[Q_RB] == 2:
+    elif ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] == _RB_GROUND:
         atolv[2] = p[P_ATOL]
         atolv[3] = p[P_ATOL] * p[P_VREF]
     for i in range(nx):
@@ -1148,7 +1193,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     rs = ip[Q_RS]
     rc = ip[Q_RC]
     ss = ip[Q_SS] == 1
-    status = ST_OK
+    status = _ST_OK
     steps = 0
     evals = 0
     rejects = 0
@@ -1158,7 +1203,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     hmin = p[P_HMIN]
     maxsteps = ip[Q_MAXSTEPS]
     oi[O_PERIOD] = 0
-    oi[O_FAIL] = 0
+    oi[O_FAIL] = _FAIL_NONE
     oi[O_EVENTS] = 0
     stop = False
     if ss:
@@ -1187,7 +1232,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
             nsub = 0
             while tcur < t_b:
                 # ---- one (sub)step from tcur to t1
-                if scheme == 0 and usetab and nsub == 0:  # a step of the tabulated grid
+                if scheme == _SCHEME_RK4 and usetab and nsub == 0:  # a step of the tabulated grid
                     r = sb[j] + s
                     o = 3 * NC * r
                     t1 = tt[r]
@@ -1197,7 +1242,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                         _project_stuck(t1, xn, j, p, ip, seg, modes)
                     _state(xn, fn, j, p, ip, seg, fp, flt, modes, aux, _row(tab, o + 2 * NC))
                     evals += 4
-                elif scheme == 0:
+                elif scheme == _SCHEME_RK4:
                     t1 = _rk4_boundary(seg, j, s + 1, t_a, t_b)
                     hh = t1 - tcur
                     _rk4_step_inl(
@@ -1224,8 +1269,8 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                             fac = max(0.2, 0.9 * err**-0.2)
                         h = hh * fac
                         if h < hmin:
-                            status = ST_FAILED
-                            oi[O_FAIL] = 1
+                            status = _ST_FAILED
+                            oi[O_FAIL] = _FAIL_STEP_UNDERFLOW
                             stop = True
                             break
                         continue
@@ -1237,14 +1282,14 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     t1 = t_b if clipped else tcur + hh
                     for i in range(nx):
                         fn[i] = ks[6, i]
-                    if disc and (modes[0] == 0 or modes[1] == 0):
+                    if disc and (modes[0] == _MODE_STICK or modes[1] == _MODE_STICK):
                         _project_stuck(t1, xn, j, p, ip, seg, modes)
                         _rhs(t1, xn, fn, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                         evals += 1
                 steps += 1
-                if scheme == 1 and steps > maxsteps:
-                    status = ST_FAILED
-                    oi[O_FAIL] = 2
+                if scheme == _SCHEME_DOPRI5 and steps > maxsteps:
+                    status = _ST_FAILED
+                    oi[O_FAIL] = _FAIL_STEP_BUDGET
                     stop = True
                     break
                 # ---- friction events inside the step
@@ -1307,24 +1352,24 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     x[i] = xn[i]
                     kc[i] = fn[i]
                 if _too_big(x[0], x[1], thr, vref):
-                    status = ST_DIVERGED
+                    status = _ST_DIVERGED
                     stop = True
                     break
                 if ev >= 0:
                     _rhs(tend, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     old = _switch_mode(ev, tend, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     _record_event(evr, oi, n, tend, ev, old, modes[ev])
-                    if modes[ev] == 0:
+                    if modes[ev] == _MODE_STICK:
                         _project_stuck(tend, x, j, p, ip, seg, modes)
                     _rhs(tend, x, kc, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     evals += 2
                     tcur = tend
-                    if scheme == 0 and tend >= t1:
+                    if scheme == _SCHEME_RK4 and tend >= t1:
                         s += 1
                     nsub += 1
                     if nsub > _MAX_SUBEVENTS:
-                        status = ST_FAILED
-                        oi[O_FAIL] = 3
+                        status = _ST_FAILED
+                        oi[O_FAIL] = _FAIL_EVENT_STORM
                         stop = True
                         break
                 else:
@@ -1341,7 +1386,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
         oi[O_NCYC] = n + 1
         # the entering pair becomes the older one
         modes[0] = modes[1]
-        modes[1] = 2
+        modes[1] = _MODE_UNCLASSIFIED
         if ss:
             per = _steady(n, x, hist, nhist, cmax, cmin, p, ip)
             if per > 0 and n + 1 >= ip[Q_SSMIN]:
@@ -1354,8 +1399,8 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
             if nagree >= ip[Q_SSCONS]:
                 oi[O_PERIOD] = per
                 break
-    if ss and status == ST_OK and oi[O_PERIOD] == 0:
-        status = ST_NOT_CONVERGED
+    if ss and status == _ST_OK and oi[O_PERIOD] == 0:
+        status = _ST_NOT_CONVERGED
     for i in range(nx):
         xf[i] = x[i]
     oi[O_STATUS] = status
@@ -1369,16 +1414,17 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
 
 # one compiled driver per scheme: the scheme is a compile-time constant there, so each
 # driver holds only its own stepper and the other's branches are compiled out
-_point_rk4 = _variant(_point_py, "_rk4", _SCHEME=0)
-_point_dopri = _variant(_point_py, "_dopri", _SCHEME=1)
+_point_rk4 = _variant(_point_py, "_rk4", _SCHEME=_SCHEME_RK4)
+_point_dopri = _variant(_point_py, "_dopri", _SCHEME=_SCHEME_DOPRI5)
 
 
 @njit(parallel=True, cache=True, nogil=True)
 def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, XF):
-    """Integrate every point of the batch (prange over independent trajectories)."""
+    """Integrate every point of the batch (prange over independent trajectories);
+    ``scheme`` is an ``int`` of :class:`geardyn.codes.Scheme`."""
     n = P.shape[0]
     for k in prange(n):
-        if scheme == 0:
+        if scheme == _SCHEME_RK4:
             _point_rk4(
                 P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
                 CMIN[k], REC[k], EVR[k], XF[k],

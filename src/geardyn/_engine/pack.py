@@ -11,6 +11,7 @@ import numpy as np
 
 from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
+from ..codes import FrictionCode, RigidBodyCode, StepGrading, StiffnessForm
 from ..errors import ParameterError
 from ..friction import Arctan, Coulomb, FrictionLaw, KelleyLemanski, NoFriction
 from ..models import NLTV, Filter, Ground, Model, Project, butterworth_coefficients
@@ -20,6 +21,8 @@ from . import kernels as K
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
 _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
+#: friction laws with a jump at V_s = 0: the NLTV model locates their events
+_DISCONTINUOUS = (FrictionCode.COULOMB, FrictionCode.KELLEY_LEMANSKI)
 
 
 @dataclass
@@ -51,8 +54,8 @@ class Batch:
         return oi, cmax, cmin, rec, evr, xf
 
 
-def friction_code(law: FrictionLaw) -> int:
-    """Engine code of a friction law (0 if it exerts no friction)."""
+def friction_code(law: FrictionLaw) -> FrictionCode:
+    """Engine code of a friction law (``NONE`` if it exerts no friction)."""
     if not isinstance(law, _FRICTION_TYPES):
         raise ParameterError(
             "GearPair.friction",
@@ -61,27 +64,28 @@ def friction_code(law: FrictionLaw) -> int:
             f"{type(law).__name__} has no compiled form",
         )
     if law.mu_bound == 0.0:
-        return 0
-    return int(law.code)
+        return FrictionCode.NONE
+    return law.code
 
 
 def _stiffness_pieces(pair: GearPair, t0: np.ndarray, t1: np.ndarray):
-    """(code, k0, k1, fourier coefficients) of the stiffness model of ``pair``."""
+    """(StiffnessForm, k0, k1, fourier coefficients) of the stiffness model of ``pair``."""
     st = pair.stiffness
     gam = pair.contact_ratio
     mid = 0.5 * (t0 + t1)
     if isinstance(st, Rectangular):
-        return 0, np.asarray(st.values(mid, gam), dtype=float), np.zeros_like(mid), np.zeros(1)
+        k0 = np.asarray(st.values(mid, gam), dtype=float)
+        return StiffnessForm.PIECEWISE_LINEAR, k0, np.zeros_like(mid), np.zeros(1)
     if isinstance(st, Sampled):
         k0 = np.asarray(st.values(t0, gam), dtype=float)
         k1 = (np.asarray(st.values(t1, gam), dtype=float) - k0) / (t1 - t0)
-        return 0, k0, k1, np.zeros(1)
+        return StiffnessForm.PIECEWISE_LINEAR, k0, k1, np.zeros(1)
     if isinstance(st, FourierSeries):
         cf = np.zeros(1 + 2 * st.harmonics)
         cf[0] = st.mean_value
         cf[1::2] = st.a
         cf[2::2] = st.b
-        return 1, np.zeros_like(mid), np.zeros_like(mid), cf
+        return StiffnessForm.FOURIER, np.zeros_like(mid), np.zeros_like(mid), cf
     raise ParameterError(
         "GearPair.stiffness",
         st,
@@ -117,7 +121,7 @@ def _mean_rigid_force(cyc: MeshCycle) -> float:
 def initial_state(pair: GearPair, cyc: MeshCycle) -> tuple[float, float]:
     """Static deflection ``eps_mean + (N + f_mean) / k_mean`` at rest (paper section 7.1)."""
     load = cyc.mean_load_term()
-    fbar = _mean_friction_term(cyc) if friction_code(pair.friction) else 0.0
+    fbar = _mean_friction_term(cyc) if friction_code(pair.friction) != FrictionCode.NONE else 0.0
     return pair.static_te.mean + (load + fbar) / pair.mean_stiffness, 0.0
 
 
@@ -139,7 +143,7 @@ def omega_max(pair: GearPair, model: Model) -> float:
     kmax = pair.stiffness.bounds(pair.contact_ratio)[1]
     wn = math.sqrt(kmax / me)
     rate = 2.0 * pair.damping_ratio * wn
-    if isinstance(model, NLTV) and friction_code(pair.friction) == 2:
+    if isinstance(model, NLTV) and friction_code(pair.friction) == FrictionCode.ARCTAN:
         g = _geometry(pair)
         rho = 0.0 if isinstance(model.rigid_body, Project) else 1.0
         worst = 0.0
@@ -158,7 +162,7 @@ def omega_max(pair: GearPair, model: Model) -> float:
 def transition_time(pair: GearPair) -> float:
     """Time the kinematic sliding velocity takes to cross the arctan law's v0 band, s."""
     law = pair.friction
-    if friction_code(law) != 2:
+    if friction_code(law) != FrictionCode.ARCTAN:
         return math.inf
     rate = pair.base_radius_pinion * pair.omega_pinion * (pair.omega_pinion + pair.omega_gear)
     return law.v0 / rate
@@ -174,7 +178,7 @@ def _rk4_schedule(seg, pair, cyc, model, solver, t0, t1, wmax) -> None:
     the transition time: the reversal is resolved without an adaptive step.
     """
     tc = cyc.t_c
-    seg[:, K.F_GR] = 0
+    seg[:, K.F_GR] = StepGrading.UNIFORM
     seg[:, K.F_HG] = 0.0
     seg[:, K.F_GL] = 0.0
     if solver.steps_per_segment is not None:
@@ -185,25 +189,26 @@ def _rk4_schedule(seg, pair, cyc, model, solver, t0, t1, wmax) -> None:
     tv = transition_time(pair) if solver.pitch_grading else math.inf
     for jj in range(t0.size):
         length = (t1[jj] - t0[jj]) * tc
-        grade = 0
+        grade = StepGrading.UNIFORM
         if tv < h:
             if abs(t1[jj] - cyc.phase_b) < 1e-12 or (cyc.phase_b == 0.0 and t1[jj] == 1.0):
-                grade = 1
+                grade = StepGrading.TO_END
             elif abs(t0[jj] - cyc.phase_b) < 1e-12:
-                grade = 2
+                grade = StepGrading.FROM_START
         kg = 0
-        if grade:
+        if grade != StepGrading.UNIFORM:
             kg = max(int(math.ceil(math.log2(h / tv))), 1)
             while kg > 0 and tv * (2.0**kg - 1.0) > 0.5 * length:
                 kg -= 1
             if kg == 0:
-                grade = 0
-        g = tv * (2.0**kg - 1.0) if grade else 0.0
+                grade = StepGrading.UNIFORM
+        graded = grade != StepGrading.UNIFORM
+        g = tv * (2.0**kg - 1.0) if graded else 0.0
         mu = max(int(math.ceil((length - g) / h - 1e-9)), solver.min_steps_per_segment)
         seg[jj, K.F_M] = mu + kg
         seg[jj, K.F_MU] = mu
         seg[jj, K.F_GR] = grade
-        seg[jj, K.F_HG] = tv if grade else 0.0
+        seg[jj, K.F_HG] = tv if graded else 0.0
         seg[jj, K.F_GL] = g
 
 
@@ -278,7 +283,7 @@ def pack(
             EF[k, 0] = te.mean
             EF[k, 1 : 1 + 2 * te.harmonics : 2] = te.a
             EF[k, 2 : 2 + 2 * te.harmonics : 2] = te.b
-        if fcode:
+        if fcode != FrictionCode.NONE:
             params = pair.friction.engine_params()
             FP[k, : len(params)] = params
         eps_max = 0.0
@@ -319,8 +324,8 @@ def pack(
             P[k, K.P_HMIN] = 1e-14 * tc
         P[k, K.P_FW] = pair.face_width if pair.face_width is not None else 0.0
 
-        IP[k, K.Q_MODEL] = 1 if is_nltv else 0
-        IP[k, K.Q_RB] = {Project: 0, Filter: 1, Ground: 2}[type(rb)] if is_nltv else 0
+        IP[k, K.Q_MODEL] = model.code
+        IP[k, K.Q_RB] = rb.code if is_nltv else RigidBodyCode.PROJECT
         IP[k, K.Q_FRIC] = fcode
         IP[k, K.Q_KCODE] = code_k
         IP[k, K.Q_NKH] = nkh[k]
@@ -328,14 +333,14 @@ def pack(
         IP[k, K.Q_FORD] = ford
         IP[k, K.Q_NX] = nx
         IP[k, K.Q_MAXSTEPS] = solver.max_steps if isinstance(solver, DoPri5) else 0
-        IP[k, K.Q_DISC] = 1 if (is_nltv and fcode in (1, 3)) else 0
+        IP[k, K.Q_DISC] = 1 if (is_nltv and fcode in _DISCONTINUOUS) else 0
         IP[k, K.Q_TAB] = 1 if (isinstance(solver, RK4) and solver.tabulate) else 0
 
         thg0 = 0.0
         if isinstance(rb, Ground):
             # the spring carries the mean friction torque of the rigid-body mode:
             # M_r s'' = Q_r + Q_sp / R_g = 0 on average, Q_sp = -k_t theta_g
-            qsp = -g["rg"] * _mean_rigid_force(cyc) if fcode else 0.0
+            qsp = -g["rg"] * _mean_rigid_force(cyc) if fcode != FrictionCode.NONE else 0.0
             thg0 = -qsp / P[k, K.P_KT]
         if initial is None:
             d0, v0 = initial_state(pair, cyc)

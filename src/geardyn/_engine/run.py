@@ -10,6 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .._model.pair import GearPair
+from ..codes import FailureCode
 from ..models import Model
 from ..solvers import Record, Solver, SteadyState
 from ..status import Status
@@ -17,17 +18,11 @@ from . import kernels as K
 from .pack import Batch, pack
 from .trajectory import Trajectory
 
-_STATUS = {
-    K.ST_OK: Status.OK,
-    K.ST_DIVERGED: Status.DIVERGED,
-    K.ST_NOT_CONVERGED: Status.NOT_CONVERGED,
-    K.ST_FAILED: Status.FAILED,
-}
 _FAIL = {
-    1: "the adaptive step fell below 1e-14 t_c",
-    2: "the step budget (DoPri5.max_steps) was exhausted",
-    3: "more than 64 friction events within one step (chattering)",
-    4: "non-finite numbers",
+    FailureCode.STEP_UNDERFLOW: "the adaptive step fell below 1e-14 t_c",
+    FailureCode.STEP_BUDGET: "the step budget (DoPri5.max_steps) was exhausted",
+    FailureCode.EVENT_STORM: "more than 64 friction events within one step (chattering)",
+    FailureCode.NON_FINITE: "non-finite numbers",
 }
 
 
@@ -121,7 +116,7 @@ def execute(
     oi, cmax, cmin, rec, evr, xf = batch.outputs()
     with _threads(threads):
         K.run_batch(
-            solver.scheme,
+            int(solver.scheme),  # an int: numba compiles the kernel for int64
             batch.P,
             batch.IP,
             batch.SEG,
@@ -171,7 +166,7 @@ def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int) ->
 
 def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings) -> Trajectory:
     o = oi[k]
-    status = _STATUS[int(o[K.O_STATUS])]
+    status = Status.from_code(int(o[K.O_STATUS]))
     ncyc = int(o[K.O_NCYC])
     s = batch.samples_per_cycle
     rc = batch.record_cycles

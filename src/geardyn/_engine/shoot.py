@@ -22,6 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .._model.pair import GearPair
+from ..codes import StatusCode
 from ..models import Model
 from ..solvers import Record, Solver, SteadyState
 from . import kernels as K
@@ -44,7 +45,7 @@ def _one_cycle(
     )
     sub.X0[:, :2] = x
     oi, cmax, cmin, rec, evr, xf = sub.outputs()
-    K.run_batch(solver.scheme, sub.P, sub.IP, sub.SEG, sub.KF, sub.EF, sub.FP, sub.FLT, sub.X0,
+    K.run_batch(int(solver.scheme), sub.P, sub.IP, sub.SEG, sub.KF, sub.EF, sub.FP, sub.FLT, sub.X0,
                 oi, cmax, cmin, rec, evr, xf)  # fmt: skip
     return xf[:, :2].copy(), oi[:, K.O_STATUS].copy()
 
@@ -106,7 +107,7 @@ def periodic_runs(
         px, st = _one_cycle(batch, solver, x[idx], idx)
         r = px - x[idx]
         res = np.max(np.abs(r) / scale[idx], axis=1)
-        ok = (st == K.ST_OK) & np.isfinite(res) & (res < 2.0 * last[idx])
+        ok = (st == StatusCode.OK) & np.isfinite(res) & (res < 2.0 * last[idx])
         active[idx] = ok  # stop points whose iteration does not contract
         last[idx] = np.where(ok, res, last[idx])
         done = ok & (res < tol)
@@ -124,7 +125,8 @@ def periodic_runs(
         p1, s1 = _one_cycle(batch, solver, xs + np.column_stack([h[:, 0], zero]), idx)
         p2, s2 = _one_cycle(batch, solver, xs + np.column_stack([zero, h[:, 1]]), idx)
         jac = np.stack([(p1 - p0) / h[:, :1], (p2 - p0) / h[:, 1:]], axis=2)
-        fine = (s0 == K.ST_OK) & (s1 == K.ST_OK) & (s2 == K.ST_OK) & np.isfinite(jac).all((1, 2))
+        fine = (s0 == StatusCode.OK) & (s1 == StatusCode.OK) & (s2 == StatusCode.OK)
+        fine &= np.isfinite(jac).all((1, 2))
         with np.errstate(all="ignore"):
             rho = np.max(np.abs(np.linalg.eigvals(np.where(fine[:, None, None], jac, 0.0))), 1)
         accepted[idx] = fine & (rho < 1.0 - 1e-9)

@@ -15,8 +15,8 @@ from .._model.mesh import Contact, MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
 from ..errors import ParameterError, check_int
-from ..models import NLTV, Filter, Ground, Model, Project, make_model
-from ..solvers import RK4, DoPri5, Solver
+from ..models import MODELS, NLTV, RIGID_BODIES, Model
+from ..solvers import SOLVERS, Solver
 from ..status import Status
 
 __all__ = ["Trajectory", "l_delta"]
@@ -58,7 +58,8 @@ class Trajectory:
         if the run stopped early), m.
     events : array, shape (n_events, 4)
         Friction events (Coulomb-type laws, NLTV): time (s), tooth pair (0/1), friction
-        mode before and after (+1/-1 sliding, 0 held at V_s = 0). Capped by the record.
+        mode before and after (:class:`geardyn.codes.FrictionMode`: +1/-1 sliding, 0 held
+        at V_s = 0). Capped by the record.
     n_events : int
         Number of events in the run (may exceed ``len(events)``).
     steps, rhs_evaluations, rejected_steps : int
@@ -382,7 +383,7 @@ class Trajectory:
         pair = GearPair.from_dict(json.loads(a["pair"]))
         model = _model_from_dict(json.loads(a["model_json"]))
         sd = json.loads(a["solver_json"])
-        solver = RK4(**sd) if a["solver"] == "rk4" else DoPri5(**sd)
+        solver = _lookup("attrs['solver']", a["solver"], SOLVERS)(**sd)
         ev = np.stack(
             [
                 ds[k].values
@@ -421,18 +422,26 @@ class Trajectory:
 def _model_dict(model: Model) -> dict[str, Any]:
     if isinstance(model, NLTV):
         rb = model.rigid_body
-        return {"model": "nltv", "rigid_body": rb.name, **dataclasses.asdict(rb)}
-    return {"model": "ltv"}
+        return {"model": model.name, "rigid_body": rb.name, **dataclasses.asdict(rb)}
+    return {"model": model.name}
 
 
 def _model_from_dict(d: dict[str, Any]) -> Model:
-    if d["model"] == "ltv":
-        return make_model("ltv")
     d = dict(d)
-    name = d.pop("rigid_body")
-    d.pop("model")
-    cls = {"project": Project, "filter": Filter, "ground": Ground}[name]
-    return NLTV(rigid_body=cls(**d))
+    cls = _lookup("attrs['model_json'].model", d.pop("model"), MODELS)
+    if cls is not NLTV:
+        return cls()
+    rb = _lookup("attrs['model_json'].rigid_body", d.pop("rigid_body"), RIGID_BODIES)
+    return NLTV(rigid_body=rb(**d))
+
+
+def _lookup(field: str, name: Any, registry: dict[str, Any]) -> Any:
+    """``registry[name]``; a ParameterError naming the allowed names otherwise."""
+    if not isinstance(name, str) or name not in registry:
+        raise ParameterError(
+            f"Trajectory.from_dataset(ds).{field}", name, f"one of {list(registry)}"
+        )
+    return registry[name]
 
 
 def l_delta(ltv: Trajectory | float, nltv: Trajectory | float, *, cycles: int = 1) -> float:

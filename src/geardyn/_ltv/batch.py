@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._model.pair import GearPair
+from ..codes import FloquetKind
 from ..status import Status
 from ..stiffness import Rectangular
 from . import transfer as tr
@@ -323,8 +324,9 @@ def periodic_arrays(items: list[_SegData], tc: Array, harmonics: int) -> Periodi
         )  # fmt: skip
     else:
         cos = sin = np.empty((n_pairs, 0))
-    status = np.where(code == 0, Status.OK.value, Status.UNSTABLE.value).astype(object)
-    status[code == 4] = Status.FAILED.value
+    stable = code == FloquetKind.STABLE
+    status = np.where(stable, Status.OK.value, Status.UNSTABLE.value).astype(object)
+    status[code == FloquetKind.FAILED] = Status.FAILED.value
     status[~ok] = Status.FAILED.value
     nan_if = np.where(ok, 1.0, np.nan)
     return PeriodicArrays(

@@ -52,6 +52,7 @@ from .._model.io import DatasetIO
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
 from .._model.validate import check_choice, check_pair, reject_unknown
+from ..codes import FloquetKind
 from ..errors import ParameterError, check_int, check_memory, check_real
 from ..status import Status
 from . import periodic as per
@@ -75,11 +76,12 @@ METHODS = ("auto", "closed_form", "expm", "quadrature", "integrate")
 FFT_SAMPLES = 4096
 
 _KIND_TEXT = {
-    "stable": "all Floquet multipliers inside the unit circle",
-    "period_doubling": "a real multiplier below -1: period-doubling (sub-harmonic) instability",
-    "saddle_node": "a real multiplier above +1: divergent (saddle-node) instability",
-    "complex": "a complex pair outside the unit circle (Neimark-Sacker)",
-    "failed": "the monodromy matrix is not finite",
+    FloquetKind.STABLE: "all Floquet multipliers inside the unit circle",
+    FloquetKind.PERIOD_DOUBLING: "a real multiplier below -1: period-doubling (sub-harmonic) "
+    "instability",
+    FloquetKind.SADDLE_NODE: "a real multiplier above +1: divergent (saddle-node) instability",
+    FloquetKind.COMPLEX: "a complex pair outside the unit circle (Neimark-Sacker)",
+    FloquetKind.FAILED: "the monodromy matrix is not finite",
 }
 
 
@@ -335,12 +337,12 @@ def _resolve(
 def _floquet_from_monodromy(mono, cyc: LTVCycle, method: str) -> FloquetResult:
     m11, m12, m21, m22 = (float(x) for x in mono)
     lam1, lam2, rho, code = tr.classify_scalar(m11, m12, m21, m22)
-    kind = KIND_NAMES[code]
+    kind = FloquetKind(code)
     tc = cyc.tc
     mono_si = np.array([[m11, m12 * tc], [m21 / tc, m22]])
-    if kind == "failed":
+    if kind == FloquetKind.FAILED:
         status = Status.FAILED
-    elif kind == "stable":
+    elif kind == FloquetKind.STABLE:
         status = Status.OK
     else:
         status = Status.UNSTABLE
@@ -348,8 +350,8 @@ def _floquet_from_monodromy(mono, cyc: LTVCycle, method: str) -> FloquetResult:
     return FloquetResult(
         multipliers=np.array([lam1, lam2]),
         spectral_radius=rho,
-        stable=kind == "stable",
-        kind=kind,
+        stable=kind == FloquetKind.STABLE,
+        kind=kind.label,
         monodromy=mono_si,
         method=method,
         mesh_frequency_hz=1.0 / tc,
@@ -707,8 +709,8 @@ class FloquetBatch(DatasetIO):
     multipliers : complex array (n, 2)
         Larger modulus first.
     kind_code : int8 array (n,)
-        Index into :data:`KIND_NAMES` (0 stable, 1 period_doubling, 2 saddle_node,
-        3 complex, 4 failed).
+        :class:`geardyn.codes.FloquetKind` (index into :data:`KIND_NAMES`: 0 stable,
+        1 period_doubling, 2 saddle_node, 3 complex, 4 failed).
     trace, determinant : float arrays (n,)
         Of the monodromy matrix (invariants, unit-free).
     mesh_frequency_hz : float array (n,)
@@ -738,13 +740,13 @@ class FloquetBatch(DatasetIO):
 
     @property
     def stable(self) -> NDArray[np.bool_]:
-        return self.kind_code == 0
+        return self.kind_code == FloquetKind.STABLE
 
     @property
     def status(self) -> NDArray[np.str_]:
         """Per-pair status values ("ok", "unstable", "failed")."""
         out = np.where(self.stable, Status.OK.value, Status.UNSTABLE.value)
-        return np.where(self.kind_code == 4, Status.FAILED.value, out)
+        return np.where(self.kind_code == FloquetKind.FAILED, Status.FAILED.value, out)
 
     def __len__(self) -> int:
         return self.spectral_radius.size
@@ -797,6 +799,7 @@ class PeriodicBatch(DatasetIO):
         Harmonics of delta as in :class:`PeriodicResponse` (H = 0 if not requested).
     spectral_radius : float array (n,)
     kind_code : int8 array (n,)
+        :class:`geardyn.codes.FloquetKind`, as in :class:`FloquetBatch`.
     status : str array (n,)
         "ok", "unstable" (periodic solution exists but is unstable) or "failed".
     mesh_frequency_hz : float array (n,)
@@ -885,7 +888,7 @@ def periodic_many(
     n = len(pairs)
     ptp, dmx, dmn = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
     cos, sin = np.full((n, harmonics + 1), np.nan), np.full((n, harmonics + 1), np.nan)
-    rho, code = np.full(n, np.nan), np.full(n, 4, dtype=np.int8)
+    rho, code = np.full(n, np.nan), np.full(n, FloquetKind.FAILED, dtype=np.int8)
     status = np.full(n, Status.FAILED.value, dtype=object)
     x0 = np.full((n, 2), np.nan)
     if n == 0:
@@ -906,7 +909,7 @@ def periodic_many(
         r = periodic_response(pairs[i], harmonics=max(harmonics, 1))
         ptp[i], dmx[i], dmn[i] = r.peak_to_peak, r.delta_max, r.delta_min
         rho[i] = r.floquet.spectral_radius
-        code[i] = KIND_NAMES.index(r.floquet.kind)
+        code[i] = FloquetKind[r.floquet.kind.upper()]
         status[i] = r.status.value
         x0[i] = (r.delta[0], r.delta_dot[0])
         if harmonics:
@@ -1019,7 +1022,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any, **unknown: Any) -> list[
     pm, pp = _char_poly_scan(pair, f)
     edge = functools.partial(brentq, xtol=1e-12, rtol=1e-11)  # a zone edge, refined
     zones: list[Zone] = []
-    for which, kind in ((0, "period_doubling"), (1, "saddle_node")):
+    for which, kind in ((0, FloquetKind.PERIOD_DOUBLING.label), (1, FloquetKind.SADDLE_NODE.label)):
         val = (pm, pp)[which]
 
         def g(x, which=which):

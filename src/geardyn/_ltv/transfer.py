@@ -27,11 +27,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..codes import FloquetKind
+
 Array = NDArray[np.float64]
 
-#: names of the Floquet kinds, indexed by the integer codes used in batches
-KIND_NAMES = ("stable", "period_doubling", "saddle_node", "complex", "failed")
-KIND_CODES = {name: i for i, name in enumerate(KIND_NAMES)}
+#: names of the Floquet kinds, indexed by their codes (:class:`geardyn.codes.FloquetKind`)
+KIND_NAMES = FloquetKind.labels()
 #: relative tolerance on the characteristic polynomial at +-1 (see :func:`classify`)
 STABILITY_TOL = 1e-12
 
@@ -152,9 +153,10 @@ def classify(m11, m12, m21, m22, tol: float = STABILITY_TOL):
     rho : float array
         Spectral radius.
     code : int8 array
-        Index into :data:`KIND_NAMES`: 0 stable, 1 period doubling (a real multiplier
-        below -1), 2 saddle-node / divergent (a real multiplier above +1), 3 complex
-        pair outside the unit circle (needs ``det > 1``), 4 failed (non-finite matrix).
+        :class:`~geardyn.codes.FloquetKind` (index into :data:`KIND_NAMES`): stable,
+        period doubling (a real multiplier below -1), saddle-node / divergent (a real
+        multiplier above +1), complex pair outside the unit circle (needs ``det > 1``),
+        failed (non-finite matrix).
     """
     lam1, lam2 = multipliers(m11, m12, m21, m22)
     rho = np.abs(lam1)
@@ -166,13 +168,14 @@ def classify(m11, m12, m21, m22, tol: float = STABILITY_TOL):
     sn = (1.0 - tr + det) < -eps
     big_det = det > 1.0 + eps
     is_real = lam1.imag == 0.0
-    code = np.zeros(np.shape(rho), dtype=np.int8)
-    code = np.where(big_det & ~is_real, 3, code)
-    code = np.where(big_det & is_real & (tr < 0), 1, code)
-    code = np.where(big_det & is_real & (tr >= 0), 2, code)
-    code = np.where(pd, 1, code)
-    code = np.where(sn, 2, code)
-    code = np.where(finite, code, 4).astype(np.int8)
+    k = FloquetKind
+    code = np.full(np.shape(rho), k.STABLE, dtype=np.int8)
+    code = np.where(big_det & ~is_real, np.int8(k.COMPLEX), code)
+    code = np.where(big_det & is_real & (tr < 0), np.int8(k.PERIOD_DOUBLING), code)
+    code = np.where(big_det & is_real & (tr >= 0), np.int8(k.SADDLE_NODE), code)
+    code = np.where(pd, np.int8(k.PERIOD_DOUBLING), code)
+    code = np.where(sn, np.int8(k.SADDLE_NODE), code)
+    code = np.where(finite, code, np.int8(k.FAILED)).astype(np.int8)
     return lam1, lam2, rho, code
 
 
@@ -191,7 +194,7 @@ def classify_scalar(m11: float, m12: float, m21: float, m22: float, tol: float =
     tr = m11 + m22
     det = m11 * m22 - m12 * m21
     if not (math.isfinite(tr) and math.isfinite(det)):
-        return complex("nan"), complex("nan"), math.nan, 4
+        return complex("nan"), complex("nan"), math.nan, FloquetKind.FAILED
     half = 0.5 * tr
     disc = half * half - det
     if disc >= 0.0:
@@ -204,13 +207,14 @@ def classify_scalar(m11: float, m12: float, m21: float, m22: float, tol: float =
         lam1, lam2 = complex(half, sq), complex(half, -sq)
     rho = abs(lam1)
     eps = tol * (1.0 + abs(tr) + abs(det))
+    k = FloquetKind
     if 1.0 + tr + det < -eps:
-        code = 1
+        code = k.PERIOD_DOUBLING
     elif 1.0 - tr + det < -eps:
-        code = 2
+        code = k.SADDLE_NODE
     elif det > 1.0 + eps:
-        code = 3 if lam1.imag != 0.0 else (1 if tr < 0 else 2)
+        code = k.COMPLEX if lam1.imag != 0.0 else (k.PERIOD_DOUBLING if tr < 0 else k.SADDLE_NODE)
     else:
-        code = 0
+        code = k.STABLE
     del cmath
     return lam1, lam2, float(rho), code

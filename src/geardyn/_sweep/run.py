@@ -39,8 +39,12 @@ _DONE_GROUP = "_geardyn"
 _DONE_ARRAY = "block_done"
 _NOT_COMPUTED = -1
 _STATUS_NAMES = tuple(s.value for s in Status)
+#: statuses from best to worst (the combined status of a point is its worst)
 _STATUS_RANK = {
-    s: i for i, s in enumerate(("ok", "unstable", "not_converged", "diverged", "failed"))
+    s.value: i
+    for i, s in enumerate(
+        (Status.OK, Status.UNSTABLE, Status.NOT_CONVERGED, Status.DIVERGED, Status.FAILED)
+    )
 }
 
 

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._ltv.floquet import KIND_NAMES, Zone, ltv_response
+from .._ltv.floquet import Zone, ltv_response
 from .._model.pair import GearPair
+from ..codes import FloquetKind
 from ..status import Status
 
 #: integer codes for statuses stored in the NetCDF files (numeric variables only)
-STATUS_CODES = {s.value: i for i, s in enumerate(Status)}
+STATUS_CODES = {s.value: int(s.code) for s in Status}
 STATUS_ATTR = ", ".join(f"{i}: {s}" for s, i in STATUS_CODES.items())
-KIND_ATTR = ", ".join(f"{i}: {k}" for i, k in enumerate(KIND_NAMES))
+KIND_ATTR = ", ".join(f"{int(k)}: {k.label}" for k in FloquetKind)
 
 
 def at(pair: GearPair, f_mesh: float, **changes) -> GearPair:
@@ -61,7 +62,7 @@ def zones_arrays(zones: list[Zone]) -> dict[str, tuple]:
     """Zones as numeric NetCDF variables."""
     lo = np.array([z.lo for z in zones], dtype=float)
     hi = np.array([z.hi for z in zones], dtype=float)
-    kind = np.array([KIND_NAMES.index(z.kind) for z in zones], dtype=np.int32)
+    kind = np.array([FloquetKind[z.kind.upper()] for z in zones], dtype=np.int32)
     return {
         "zone_lo": (("zone",), lo, {"units": "Hz"}),
         "zone_hi": (("zone",), hi, {"units": "Hz"}),
