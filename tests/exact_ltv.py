@@ -69,9 +69,9 @@ class ExactLTV:
             A[is_, ic] = h * w
         return A
 
-    def augment(self, delta, ddelta, t_local=0.0):
+    def augment(self, delta, delta_dot, t_local=0.0):
         z = np.zeros(self.n)
-        z[0], z[1], z[2], z[3] = delta, ddelta, 1.0, t_local
+        z[0], z[1], z[2], z[3] = delta, delta_dot, 1.0, t_local
         for h in range(1, self.H + 1):
             z[4 + 2 * (h - 1)] = np.cos(h * self.w * t_local)
             z[5 + 2 * (h - 1)] = np.sin(h * self.w * t_local)
@@ -84,8 +84,8 @@ class ExactLTV:
             z = expm(A * dt) @ z
         return self.augment(z[0], z[1], 0.0)
 
-    def run(self, delta0, ddelta0, cycles):
-        z = self.augment(delta0, ddelta0)
+    def run(self, delta0, delta_dot0, cycles):
+        z = self.augment(delta0, delta_dot0)
         for _ in range(cycles):
             z = self.cycle(z)
         return z[0], z[1]
@@ -99,7 +99,7 @@ class ExactLTV:
         return Phi
 
     def periodic(self):
-        """Initial (delta, ddelta) of the periodic response: a fixed point of one cycle."""
+        """Initial (delta, delta_dot) of the periodic response: a fixed point of one cycle."""
         z0 = self.augment(0.0, 0.0)
         zf = self.cycle(z0)
         Phi = self.monodromy()

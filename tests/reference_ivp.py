@@ -31,7 +31,7 @@ def _segments(cyc):
 
 
 def one_dof(pair, cycles, x0, *, nltv=False, rtol=1e-11, atol=1e-20):
-    """Final (delta, ddelta) after ``cycles`` cycles from ``x0``."""
+    """Final (delta, delta_dot) after ``cycles`` cycles from ``x0``."""
     cyc = MeshCycle(pair)
     tc = cyc.t_c
     load = cyc.mean_load_term()
@@ -113,8 +113,8 @@ def two_dof(
                 e = cyc.static_te(ts)
                 de = cyc.static_te_rate(ts)
                 delta = rp * thp - rg * thg
-                ddelta = rp * wp - rg * wg
-                fm = k * (delta - e) + c * (ddelta - de)
+                delta_dot = rp * wp - rg * wg
+                fm = k * (delta - e) + c * (delta_dot - de)
                 sdot = (jp * wp / rp + jg * wg / rg) / mr
                 out = np.zeros_like(z)
                 if rigid == "filter":

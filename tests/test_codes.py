@@ -8,6 +8,7 @@ comes from one registry.
 import inspect
 import re
 
+import numpy as np
 import pytest
 
 import geardyn as gd
@@ -216,3 +217,20 @@ def test_unknown_names_are_refused_listing_the_registry(make, field, registry):
     assert err.value.field == field
     for name in registry:
         assert repr(name) in err.value.allowed
+
+
+def test_trajectory_files_name_the_rate_delta_dot_and_old_files_still_read():
+    tr = gd.simulate(BASE, cycles=3, solver=solvers.RK4(), record=solvers.Record(cycles=2))
+    ds = tr.to_dataset()
+    assert "delta_dot" in ds and "ddelta" not in ds
+    old = ds.rename({"delta_dot": "ddelta"})
+    for d in (ds, old):
+        back = gd.Trajectory.from_dataset(d)
+        np.testing.assert_array_equal(back.delta_dot, tr.delta_dot)
+        assert back.solver == tr.solver and back.model == tr.model
+    bad = ds.copy()
+    bad.attrs["solver"] = "euler"
+    with pytest.raises(gd.ParameterError) as err:
+        gd.Trajectory.from_dataset(bad)
+    assert err.value.field.endswith("attrs['solver']")
+    assert "'rk4'" in err.value.allowed and "'dopri5'" in err.value.allowed

@@ -68,8 +68,8 @@ def test_sliding_velocity_held_at_zero_while_stuck():
     assert np.any(np.abs(tr.mu[inside, i]) < 0.099)  # really inside the bounds
     cyc = gd.mesh_cycle(pair)
     jb = pair.inertia_sum
-    wp = pair.inertia_gear * pair.base_radius_pinion / jb * tr.ddelta
-    wg = -pair.inertia_pinion * pair.base_radius_gear / jb * tr.ddelta
+    wp = pair.inertia_gear * pair.base_radius_pinion / jb * tr.delta_dot
+    wg = -pair.inertia_pinion * pair.base_radius_gear / jb * tr.delta_dot
     c = cyc.contact(tr.phase * cyc.t_c, wp, wg)
     power = np.sum(
         tr.mu

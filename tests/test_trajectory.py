@@ -75,8 +75,8 @@ def test_friction_quantities_equal_the_foundation_formulas():
     tr = gd.simulate(pair, model="nltv", cycles=20, record=Record(samples_per_cycle=256, cycles=1))
     cyc = gd.mesh_cycle(pair)
     jb = pair.inertia_sum
-    wp = pair.inertia_gear * pair.base_radius_pinion / jb * tr.ddelta
-    wg = -pair.inertia_pinion * pair.base_radius_gear / jb * tr.ddelta
+    wp = pair.inertia_gear * pair.base_radius_pinion / jb * tr.delta_dot
+    wg = -pair.inertia_pinion * pair.base_radius_gear / jb * tr.delta_dot
     t = tr.phase * cyc.t_c
     np.testing.assert_allclose(
         tr.friction_term, cyc.friction_term(t, wp, wg), rtol=1e-10, atol=1e-9

@@ -130,7 +130,7 @@ NOI = 8
 
 # record variables
 R_DELTA = 0
-R_DDELTA = 1
+R_DELTA_DOT = 1
 R_U = 2  # rigid-body velocity used in the sliding velocity (filtered, or ds/dt)
 R_MU0 = 3
 R_MU1 = 4
@@ -854,7 +854,7 @@ def _extrema(h, d0, v0, d1, v1, emax, emin):
 @njit(cache=True)
 def _store_sample(rec, row, x, aux, ip):
     rec[row, R_DELTA] = x[0]
-    rec[row, R_DDELTA] = x[1]
+    rec[row, R_DELTA_DOT] = x[1]
     u = 0.0
     extra = 0.0
     if ip[Q_MODEL] == _MODEL_NLTV:

@@ -211,7 +211,7 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         time=time,
         phase=phase,
         delta=data[:, K.R_DELTA].copy(),
-        ddelta=data[:, K.R_DDELTA].copy(),
+        delta_dot=data[:, K.R_DELTA_DOT].copy(),
         rigid_velocity=data[:, K.R_U].copy(),
         rigid_extra=data[:, K.R_EXTRA].copy(),
         mu=data[:, K.R_MU0 : K.R_MU1 + 1].copy(),

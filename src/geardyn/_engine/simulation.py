@@ -59,10 +59,10 @@ def simulate(
     record : Record, optional
         What to keep of the time history (default ``Record()``: 64 samples per cycle over
         the last 20 cycles).
-    initial : "static" or (delta0, ddelta0)
+    initial : "static" or (delta0, delta_dot0)
         "static" (default): rest at the static deflection
         ``delta0 = eps_mean + (N + f_mean) / k_mean`` (f_mean the cycle mean of the
-        kinematic friction term), ``ddelta0 = 0`` (paper section 7.1). Otherwise the
+        kinematic friction term), ``delta_dot0 = 0`` (paper section 7.1). Otherwise the
         initial DTE (m) and its rate (m/s). Filter states start at zero (the rigid body at
         rest); the "ground" spring starts pre-twisted by the mean friction torque it carries
         (and the static deflection includes that torque).
@@ -120,7 +120,7 @@ def simulate_many(
     """Integrate many gear pairs at once, in parallel over the pairs.
 
     Same parameters as :func:`simulate`, with ``pairs`` a sequence of GearPair and
-    ``initial`` either "static", one (delta0, ddelta0) for all, or one per pair. Every
+    ``initial`` either "static", one (delta0, delta_dot0) for all, or one per pair. Every
     point gets its own status: a diverging point does not affect the others.
 
     Returns
@@ -175,7 +175,7 @@ def simulate_many(
     )
 
 
-#: doubles per recorded sample (delta, ddelta, rigid-body velocity and extra, mu_1, mu_2)
+#: doubles per recorded sample (delta, delta_dot, rigid-body velocity and extra, mu_1, mu_2)
 _SAMPLE_DOUBLES = 6
 
 
@@ -194,23 +194,23 @@ def _check_memory(n: int, cycles: int, record: Record) -> None:
 def _initial(initial: Any, n: int) -> list[tuple[float, float]] | None:
     if isinstance(initial, str):
         if initial != "static":
-            raise ParameterError("initial", initial, "'static' or (delta0 m, ddelta0 m/s)")
+            raise ParameterError("initial", initial, "'static' or (delta0 m, delta_dot0 m/s)")
         return None
     try:
         seq = list(initial)
     except TypeError:
-        raise ParameterError("initial", initial, "'static' or (delta0 m, ddelta0 m/s)") from None
+        raise ParameterError("initial", initial, "'static' or (delta0 m, delta_dot0 m/s)") from None
     if len(seq) == 2 and all(not isinstance(v, Sequence) for v in seq):
         d0 = check_real("initial[0]", seq[0])
         v0 = check_real("initial[1]", seq[1])
         return [(d0, v0)] * n
     if len(seq) != n:
-        raise ParameterError("initial", initial, f"one (delta0, ddelta0) per pair ({n})")
+        raise ParameterError("initial", initial, f"one (delta0, delta_dot0) per pair ({n})")
     out = []
     for i, item in enumerate(seq):
         try:
             d0, v0 = item
         except (TypeError, ValueError):
-            raise ParameterError(f"initial[{i}]", item, "(delta0 m, ddelta0 m/s)") from None
+            raise ParameterError(f"initial[{i}]", item, "(delta0 m, delta_dot0 m/s)") from None
         out.append((check_real(f"initial[{i}][0]", d0), check_real(f"initial[{i}][1]", v0)))
     return out

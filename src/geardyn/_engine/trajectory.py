@@ -43,7 +43,7 @@ class Trajectory:
         Mesh cycles completed.
     time : array
         Sample times, s (t = 0 at the entry of a tooth pair at the start of the run).
-    delta, ddelta : array
+    delta, delta_dot : array
         Dynamic transmission error (m) and its rate (m/s).
     rigid_velocity : array
         Rigid-body velocity entering the sliding velocity (m/s): 0 for the LTV and the
@@ -66,7 +66,7 @@ class Trajectory:
     period : int
         Period (in cycles) found by the steady-state test, 0 if none.
     final_state : array
-        State at the end of the run: (delta, ddelta, then the rigid-body/filter states).
+        State at the end of the run: (delta, delta_dot, then the rigid-body/filter states).
         Its first two entries can start another run (``initial=``).
     """
 
@@ -79,7 +79,7 @@ class Trajectory:
     time: NDArray[np.float64]
     phase: NDArray[np.float64]
     delta: NDArray[np.float64]
-    ddelta: NDArray[np.float64]
+    delta_dot: NDArray[np.float64]
     rigid_velocity: NDArray[np.float64]
     rigid_extra: NDArray[np.float64]
     mu: NDArray[np.float64]
@@ -140,15 +140,15 @@ class Trajectory:
         ag = p.inertia_pinion * p.base_radius_gear / jb
         u = self.rigid_velocity
         return (
-            ap * self.ddelta + u / p.base_radius_pinion,
-            -ag * self.ddelta + u / p.base_radius_gear,
+            ap * self.delta_dot + u / p.base_radius_pinion,
+            -ag * self.delta_dot + u / p.base_radius_gear,
         )
 
     @cached_property
     def _vib(self) -> tuple[NDArray, NDArray]:
         """The vibratory velocities the model feeds into friction (zero for LTV), rad/s."""
         if not isinstance(self.model, NLTV):
-            z = np.zeros_like(self.ddelta)
+            z = np.zeros_like(self.delta_dot)
             return z, z
         return self._vibratory
 
@@ -272,7 +272,7 @@ class Trajectory:
         t = self.phase * cyc.t_c
         k = cyc.stiffness(t)
         c = cyc.damping(t)
-        return k * (self.delta - cyc.static_te(t)) + c * (self.ddelta - cyc.static_te_rate(t))
+        return k * (self.delta - cyc.static_te(t)) + c * (self.delta_dot - cyc.static_te_rate(t))
 
     # -------------------------------------------------------------- spectra
     def spectrum(self, cycles: int | None = None, quantity: str = "delta") -> Spectrum:
@@ -283,11 +283,11 @@ class Trajectory:
         cycles : int, optional
             Whole cycles to analyse (default: every complete recorded cycle). Bins fall at
             multiples of ``f_mesh / cycles``; a period-1 response has lines at whole orders.
-        quantity : {"delta", "ddelta", "mesh_force", "friction_term"}
+        quantity : {"delta", "delta_dot", "mesh_force", "friction_term"}
         """
         series = {
             "delta": (self.delta, "m"),
-            "ddelta": (self.ddelta, "m/s"),
+            "delta_dot": (self.delta_dot, "m/s"),
             "mesh_force": (None, "N"),
             "friction_term": (None, "N"),
         }
@@ -335,7 +335,7 @@ class Trajectory:
         ds = xr.Dataset(
             {
                 "delta": (("time",), self.delta, {"units": "m", "long_name": "DTE"}),
-                "ddelta": (("time",), self.ddelta, {"units": "m/s"}),
+                "delta_dot": (("time",), self.delta_dot, {"units": "m/s"}),
                 "rigid_velocity": (("time",), self.rigid_velocity, {"units": "m/s"}),
                 "rigid_extra": (("time",), self.rigid_extra),
                 "phase": (("time",), self.phase, {"units": "1"}),
@@ -376,7 +376,8 @@ class Trajectory:
 
     @classmethod
     def from_dataset(cls, ds) -> Trajectory:
-        """Rebuild a trajectory written by :meth:`to_dataset`."""
+        """Rebuild a trajectory written by :meth:`to_dataset` (also by versions that named
+        the rate ``ddelta``)."""
         if ds.attrs.get("geardyn_result") != "Trajectory":
             raise ParameterError("Trajectory.from_dataset(ds)", None, "a dataset from to_dataset()")
         a = ds.attrs
@@ -384,6 +385,7 @@ class Trajectory:
         model = _model_from_dict(json.loads(a["model_json"]))
         sd = json.loads(a["solver_json"])
         solver = _lookup("attrs['solver']", a["solver"], SOLVERS)(**sd)
+        rate = "delta_dot" if "delta_dot" in ds.variables else "ddelta"
         ev = np.stack(
             [
                 ds[k].values
@@ -401,7 +403,7 @@ class Trajectory:
             time=ds["time"].values,
             phase=ds["phase"].values,
             delta=ds["delta"].values,
-            ddelta=ds["ddelta"].values,
+            delta_dot=ds[rate].values,
             rigid_velocity=ds["rigid_velocity"].values,
             rigid_extra=ds["rigid_extra"].values,
             mu=ds["mu"].values,

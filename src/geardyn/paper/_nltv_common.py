@@ -104,7 +104,7 @@ def trajectory_vars(tr: Trajectory, tag: str, dim: str) -> dict[str, tuple]:
     return {
         f"time_{tag}": ((dim,), tr.time, {"units": "s"}),
         f"delta_{tag}": ((dim,), tr.delta, {"units": "m"}),
-        f"ddelta_{tag}": ((dim,), tr.ddelta, {"units": "m/s"}),
+        f"delta_dot_{tag}": ((dim,), tr.delta_dot, {"units": "m/s"}),
         f"mu_{tag}": ((dim, "tooth_pair"), tr.mu, {"units": "1"}),
         f"status_{tag}": ((), STATUS_CODES[str(tr.status)], {"codes": STATUS_ATTR}),
         f"cycles_{tag}": ((), tr.cycles),

@@ -70,9 +70,9 @@ def build(quick: bool = False) -> FigureOutput:
     after = (ph >= cyc.phase_b) & (ph < cyc.phase_b + 0.15)
     ring_l = float(np.ptp(dl[after]))
     ring_n = float(np.ptp(dn[after]))
-    v0 = runs["ltv_mu0"].ddelta
-    vel_l = float(np.max(np.abs(runs["ltv_mu01"].ddelta - v0)[after]))
-    vel_n = float(np.max(np.abs(runs["nltv_mu01"].ddelta - v0)[after]))
+    v0 = runs["ltv_mu0"].delta_dot
+    vel_l = float(np.max(np.abs(runs["ltv_mu01"].delta_dot - v0)[after]))
+    vel_n = float(np.max(np.abs(runs["nltv_mu01"].delta_dot - v0)[after]))
     before = (ph >= 0.05) & (ph < cyc.phase_b - 0.02)
     diff_rest = float(np.max(np.abs(runs["nltv_mu01"].delta - runs["ltv_mu01"].delta)[before]))
     p2p = {k: v.peak_to_peak(2) for k, v in runs.items()}

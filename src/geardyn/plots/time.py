@@ -24,7 +24,7 @@ __all__ = ["time_plot", "spectrum_plot", "sliding_velocity_plot"]
 
 _UNIT = {
     "delta": (1e6, r"$\delta$ ($\mu$m)"),
-    "ddelta": (1.0, r"$\dot\delta$ (m/s)"),
+    "delta_dot": (1.0, r"$\dot\delta$ (m/s)"),
     "mesh_force": (1e-3, "dynamic mesh force (kN)"),
     "friction_term": (1.0, "friction term $f$ (N)"),
     "rigid_velocity": (1.0, "rigid-body velocity (m/s)"),
@@ -80,7 +80,7 @@ def time_plot(
     ----------
     trajectories : Trajectory or sequence of Trajectory
     quantity : str
-        "delta" (um), "ddelta" (m/s), "mesh_force" (kN), "friction_term" (N),
+        "delta" (um), "delta_dot" (m/s), "mesh_force" (kN), "friction_term" (N),
         "rigid_velocity" (m/s), "friction_torque_pinion" or "friction_torque_gear" (N m).
     cycles : int, optional
         Show only the last ``cycles`` recorded mesh cycles (default: everything recorded).
@@ -129,7 +129,7 @@ def spectrum_plot(
     trajectories : Trajectory or sequence of Trajectory
     cycles : int, optional
         Whole cycles analysed (default: every complete recorded cycle).
-    quantity : {"delta", "ddelta", "mesh_force", "friction_term"}
+    quantity : {"delta", "delta_dot", "mesh_force", "friction_term"}
     x : {"order", "hz"}
         Horizontal axis: orders of the mesh frequency, or Hz.
     max_order : float
