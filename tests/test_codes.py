@@ -106,7 +106,7 @@ def test_no_bare_code_literals_in_kernels_and_packing():
 
 def _pack(pair, model, solver=None):
     return P.pack(
-        [pair], model, solver or solvers.DoPri5(), None, solvers.Record(), 2, None, 1e3, 1e-12
+        [pair], model, solver or solvers.DoPri5(), None, solvers.Record(), 2, None, None, 1e-12
     )
 
 
@@ -144,11 +144,14 @@ def test_packing_stores_stiffness_forms_and_step_gradings():
 def test_solver_scheme_and_status_codes_match_the_kernel_results():
     assert [cls.scheme for cls in solvers.SOLVERS.values()] == list(codes.Scheme)
     pair = BASE.replace(friction=friction.Coulomb(0.1))
+    static = P.initial_state(pair, gd.MeshCycle(pair))[0]
     for solver in (solvers.RK4(), solvers.DoPri5()):
         ok = gd.simulate(pair, cycles=2, solver=solver, record=solvers.Record(cycles=1))
         assert ok.status is Status.OK and ok.solver.scheme == solver.scheme
         # friction modes of the event log: sliding +-1 or held at V_s = 0
         assert set(ok.events[:, 2:].ravel()) <= {-1.0, 0.0, 1.0}
+        bad = gd.simulate(pair, cycles=2, solver=solver, divergence=0.5 * static)
+        assert bad.status is Status.DIVERGED
     budget = gd.simulate(pair, cycles=2, solver=solvers.DoPri5(max_steps=10))
     assert budget.status is Status.FAILED and "step budget" in budget.message
 
@@ -234,3 +237,20 @@ def test_trajectory_files_name_the_rate_delta_dot_and_old_files_still_read():
         gd.Trajectory.from_dataset(bad)
     assert err.value.field.endswith("attrs['solver']")
     assert "'rk4'" in err.value.allowed and "'dopri5'" in err.value.allowed
+
+
+def test_divergence_is_a_threshold_in_metres():
+    """``divergence`` of simulate and of ltv_response is |delta| in m; the engine's default
+    is 1000 static deflection scales N / k_min + max |eps|."""
+    scale = P.deflection_scale(BASE)
+    k_min = BASE.stiffness.bounds(BASE.contact_ratio)[0]
+    assert scale > BASE.normal_load / k_min
+    default = gd.simulate(BASE, cycles=2, record=solvers.Record(samples_per_cycle=0))
+    assert default.settings["divergence"] == P.DIVERGENCE_SCALES * scale == 1e3 * scale
+    thr = 0.5 * BASE.normal_load / BASE.mean_stiffness  # below the static deflection
+    tr = gd.simulate(BASE, cycles=2, divergence=thr)
+    assert tr.status is Status.DIVERGED and tr.settings["divergence"] == thr
+    assert f"{thr:.3g} m" in tr.message
+    r = gd.ltv_response(BASE, cycles=2, divergence=thr)
+    assert r.status is Status.DIVERGED and f"{thr:.3g} m" in r.message
+    assert gd.ltv_response(BASE, cycles=2, divergence=1e3 * scale).status is not Status.DIVERGED

@@ -347,7 +347,8 @@ def test_steady_state_stops_early_and_reports_not_converged():
         (dict(steps=10), "simulate(steps=...)"),
         (dict(record=64), "record"),
         (dict(initial="rest"), "initial"),
-        (dict(divergence=0.5), "divergence"),
+        (dict(divergence=0.0), "divergence"),  # a threshold in m, > 0
+        (dict(divergence=-1e-3), "divergence"),
         # results that cannot fit in memory: refused up front, not a MemoryError midway
         (dict(cycles=10**12), "cycles"),
         (dict(record=Record(samples_per_cycle=10**9, cycles=10**6)), "record"),

@@ -392,8 +392,8 @@ def test_periodic_many_equals_loop(baseline):
         (lambda p: geardyn.ltv_response(p, initial="rest"), "ltv_response(initial)"),
         (lambda p: geardyn.ltv_response(p, initial=(0.0, np.inf)), "ltv_response(initial[1])"),
         (
-            lambda p: geardyn.ltv_response(p, divergence_limit=-1.0),
-            "ltv_response(divergence_limit)",
+            lambda p: geardyn.ltv_response(p, divergence=-1.0),
+            "ltv_response(divergence)",
         ),
         (lambda p: geardyn.ltv_response(p, cycles=10**12), "ltv_response(cycles)"),
         (lambda p: geardyn.periodic_response(p, samples=10**11), "periodic_response(samples)"),

@@ -23,6 +23,8 @@ _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(24)
 _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
 #: friction laws with a jump at V_s = 0: the NLTV model locates their events
 _DISCONTINUOUS = (FrictionCode.COULOMB, FrictionCode.KELLEY_LEMANSKI)
+#: default divergence threshold, in static deflection scales (see :func:`divergence_threshold`)
+DIVERGENCE_SCALES = 1e3
 
 
 @dataclass
@@ -125,6 +127,30 @@ def initial_state(pair: GearPair, cyc: MeshCycle) -> tuple[float, float]:
     return pair.static_te.mean + (load + fbar) / pair.mean_stiffness, 0.0
 
 
+def deflection_scale(pair: GearPair) -> float:
+    """Static deflection scale ``N / k_min + max |eps|`` of ``pair``, m.
+
+    The unit of the default divergence threshold (:func:`divergence_threshold`) and of
+    the fixed-point test of the shooting start.
+    """
+    te = pair.static_te
+    eps_max = 0.0
+    if not te.is_zero:
+        eps_max = abs(te.mean) + float(np.sum(np.abs(te.a)) + np.sum(np.abs(te.b)))
+    return pair.normal_load / pair.stiffness.bounds(pair.contact_ratio)[0] + eps_max
+
+
+def divergence_threshold(scale: float, divergence: float | None = None) -> float:
+    """The divergence threshold of a run, m.
+
+    A run of the time-integration engine stops with status "diverged" once ``|delta|``
+    or ``|delta'| / omega_n`` exceeds it: ``divergence`` (m) if given, else
+    :data:`DIVERGENCE_SCALES` (1000) times the pair's ``scale`` (its
+    :func:`deflection_scale`, m).
+    """
+    return DIVERGENCE_SCALES * scale if divergence is None else divergence
+
+
 def _geometry(pair: GearPair) -> dict[str, float]:
     rp, rg = pair.base_radius_pinion, pair.base_radius_gear
     jp, jg, jb = pair.inertia_pinion, pair.inertia_gear, pair.inertia_sum
@@ -220,10 +246,14 @@ def pack(
     record: Record,
     cycles: int,
     initial: Sequence[tuple[float, float]] | None,
-    divergence: float,
+    divergence: float | None,
     event_tol: float,
 ) -> Batch:
-    """Fill the batch arrays (validation of the arguments is done by the caller)."""
+    """Fill the batch arrays (validation of the arguments is done by the caller).
+
+    ``divergence`` is the threshold of :func:`divergence_threshold` (m, or None for the
+    default of each pair).
+    """
     n = len(pairs)
     cycs = [MeshCycle(p) for p in pairs]
     nseg = [len(c.breakpoints) for c in cycs]
@@ -260,7 +290,6 @@ def pack(
         code_k, k0, k1, cf = _stiffness_pieces(pair, t0, t1)
         fcode = friction_code(pair.friction)
         kmean = pair.mean_stiffness
-        kmin = pair.stiffness.bounds(pair.contact_ratio)[0]
         wn = math.sqrt(kmean / pair.equivalent_mass)
         ns = nseg[k]
         SEG[k, :ns, K.F_T0] = t0
@@ -286,10 +315,7 @@ def pack(
         if fcode != FrictionCode.NONE:
             params = pair.friction.engine_params()
             FP[k, : len(params)] = params
-        eps_max = 0.0
-        if not te.is_zero:
-            eps_max = abs(te.mean) + float(np.sum(np.abs(te.a)) + np.sum(np.abs(te.b)))
-        dref = pair.normal_load / kmin + eps_max
+        dref = deflection_scale(pair)
 
         P[k, K.P_TC] = tc
         P[k, K.P_ME] = pair.equivalent_mass
@@ -313,7 +339,7 @@ def pack(
         if isinstance(rb, Filter):
             P[k, K.P_WC] = 2.0 * math.pi * rb.cutoff * pair.mesh_frequency_hz
             FLT[k, :ford] = beta
-        P[k, K.P_DIV] = divergence * dref
+        P[k, K.P_DIV] = divergence_threshold(dref, divergence)
         P[k, K.P_DREF] = dref
         P[k, K.P_VREF] = wn
         P[k, K.P_EVTOL] = max(event_tol, 8.0 * np.finfo(float).eps * tc)
@@ -401,4 +427,14 @@ def with_control(batch: Batch, steady: SteadyState | None, record: Record, cycle
     )
 
 
-__all__ = ["Batch", "pack", "with_control", "friction_code", "initial_state", "omega_max"]
+__all__ = [
+    "Batch",
+    "pack",
+    "with_control",
+    "friction_code",
+    "initial_state",
+    "omega_max",
+    "deflection_scale",
+    "divergence_threshold",
+    "DIVERGENCE_SCALES",
+]

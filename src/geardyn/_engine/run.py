@@ -49,7 +49,7 @@ def run(
     record: Record,
     cycles: int,
     initial: Sequence[tuple[float, float]] | None,
-    divergence: float,
+    divergence: float | None,
     event_tol: float,
     threads: int | None,
 ) -> list[Trajectory]:
@@ -108,7 +108,7 @@ def execute(
     steady: SteadyState | None,
     record: Record,
     cycles: int,
-    divergence: float,
+    divergence: float | None,
     event_tol: float,
     threads: int | None,
 ) -> list[Trajectory]:
@@ -136,11 +136,24 @@ def execute(
         "cycles": cycles,
         "steady_state": None if steady is None else repr(steady),
         "record": repr(record),
-        "divergence": divergence,
         "event_tol": event_tol,
     }
     return [
-        _unpack(k, pairs[k], model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings)
+        _unpack(
+            k,
+            pairs[k],
+            model,
+            solver,
+            batch,
+            oi,
+            cmax,
+            cmin,
+            rec,
+            evr,
+            xf,
+            # the threshold this run used, m (the default is per pair)
+            {**settings, "divergence": float(batch.P[k, K.P_DIV])},
+        )  # fmt: skip
         for k in range(len(pairs))
     ]
 

@@ -59,7 +59,7 @@ def periodic_runs(
     initial: Sequence[tuple[float, float]],
     jacobians: np.ndarray,
     *,
-    divergence: float = 1e3,
+    divergence: float | None = None,
     event_tol: float = 1e-12,
     tol: float = 1e-9,
     max_iter: int = 12,

@@ -33,7 +33,7 @@ def simulate(
     steady_state: SteadyState | bool | None = None,
     record: Record | None = None,
     initial: str | tuple[float, float] = "static",
-    divergence: float = 1e3,
+    divergence: float | None = None,
     event_tol: float = 1e-12,
     threads: int | None = None,
     **unknown: Any,
@@ -66,9 +66,10 @@ def simulate(
         initial DTE (m) and its rate (m/s). Filter states start at zero (the rigid body at
         rest); the "ground" spring starts pre-twisted by the mean friction torque it carries
         (and the static deflection includes that torque).
-    divergence : float
-        The run stops with status "diverged" once ``|delta|`` (or ``|delta'| / omega_n``)
-        exceeds ``divergence`` times ``N / k_min + max |eps|`` (> 1, default 1000).
+    divergence : float, optional
+        Divergence threshold, m (> 0): the run stops with status "diverged" once
+        ``|delta|`` or ``|delta'| / omega_n`` exceeds it. Default: 1000 times the static
+        deflection scale ``N / k_min + max |eps|`` of the pair.
     event_tol : float
         Time tolerance of the friction events, s (> 0, default 1e-12).
     threads : int, optional
@@ -112,7 +113,7 @@ def simulate_many(
     steady_state: SteadyState | bool | None = None,
     record: Record | None = None,
     initial: str | tuple[float, float] | Sequence[tuple[float, float]] = "static",
-    divergence: float = 1e3,
+    divergence: float | None = None,
     event_tol: float = 1e-12,
     threads: int | None = None,
     **unknown: Any,
@@ -155,7 +156,8 @@ def simulate_many(
         record = Record()
     if not isinstance(record, Record):
         raise ParameterError("record", record, "a geardyn.solvers.Record")
-    divergence = check_real("divergence", divergence, lo=1.0, lo_open=True)
+    if divergence is not None:
+        divergence = check_real("divergence", divergence, lo=0.0, lo_open=True)
     event_tol = check_real("event_tol", event_tol, lo=0.0, lo_open=True)
     if threads is not None:
         threads = check_int("threads", threads, lo=1)

@@ -236,7 +236,7 @@ class LTVResponse(DatasetIO):
         DTE (m) and rate (m/s).
     status : Status
         OK; UNSTABLE (the run completed but the system is parametrically unstable,
-        so the response grows); DIVERGED (``|delta|`` passed ``divergence_limit``: the
+        so the response grows); DIVERGED (``|delta|`` passed the ``divergence`` threshold: the
         arrays stop at the last cycle before that).
     message : str
     cycles : int
@@ -569,7 +569,7 @@ def ltv_response(
     samples_per_cycle: int = 64,
     initial: str | tuple[float, float] = "static",
     method: str = "auto",
-    divergence_limit: float | None = None,
+    divergence: float | None = None,
     **unknown: Any,
 ) -> LTVResponse:
     """Exact transient of the LTV DTE equation, sampled ``samples_per_cycle`` times a cycle.
@@ -591,9 +591,9 @@ def ltv_response(
         at ``delta = 0``.
     method : str
         ``"auto"`` or an exact method of the module docstring.
-    divergence_limit : float, optional
-        Stop with status DIVERGED once ``|delta|`` exceeds this (m). Default
-        ``1e4 N / k_mean``.
+    divergence : float, optional
+        Divergence threshold, m (> 0): stop with status DIVERGED once ``|delta|`` exceeds
+        it. Default ``1e4 N / k_mean``.
 
     Returns
     -------
@@ -602,7 +602,7 @@ def ltv_response(
     reject_unknown(
         "ltv_response",
         unknown,
-        ("cycles", "samples_per_cycle", "initial", "method", "divergence_limit"),
+        ("cycles", "samples_per_cycle", "initial", "method", "divergence"),
     )
     check_pair("ltv_response", pair)
     cycles = check_int("ltv_response(cycles)", cycles, lo=1)
@@ -612,8 +612,8 @@ def ltv_response(
                  "fewer cycles or samples_per_cycle")  # fmt: skip
     cyc, meth = _resolve("ltv_response", pair, method)
     dref = cyc.delta_ref
-    limit = 1e4 * dref if divergence_limit is None else divergence_limit
-    limit = check_real("ltv_response(divergence_limit)", limit, lo=0.0, lo_open=True)
+    limit = 1e4 * dref if divergence is None else divergence
+    limit = check_real("ltv_response(divergence)", limit, lo=0.0, lo_open=True)
     tc = cyc.tc
     if isinstance(initial, str):
         check_choice("ltv_response(initial)", initial, _INITIAL)

@@ -6,6 +6,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._engine.pack import deflection_scale
 from .._engine.simulation import simulate
 from .._engine.trajectory import Trajectory
 from .._model.pair import GearPair
@@ -66,7 +67,8 @@ def fig13_runs(quick: bool) -> tuple[Trajectory, Trajectory]:
     pair = fig13_pair()
     spc = 64 if quick else 128
     rec = Record(samples_per_cycle=spc, cycles=None)
-    ltv = simulate(pair, model="ltv", cycles=2000, solver=DoPri5(), record=rec, divergence=100.0)
+    div = 100.0 * deflection_scale(pair)
+    ltv = simulate(pair, model="ltv", cycles=2000, solver=DoPri5(), record=rec, divergence=div)
     nltv = simulate(
         pair,
         model="nltv",

@@ -42,7 +42,7 @@ def build(quick: bool = False) -> FigureOutput:
         win = "hann"
         r = ltv_response(
             pair, cycles=cyc, samples_per_cycle=SPC, initial="static",
-            divergence_limit=1e300,
+            divergence=1e300,
         )  # fmt: skip
         sp = r.spectrum(window, window=win)
         half = _line(sp, 0.5) / _line(sp, 1.0)
