@@ -93,7 +93,7 @@ def scipy_rhs_factory(p):
 
 
 def scipy_point(p, rtol=1e-6):
-    d0 = (p.normal_load + gd._engine._pack._mean_friction_term(gd.mesh_cycle(p))) / (
+    d0 = (p.normal_load + gd._engine.pack._mean_friction_term(gd.mesh_cycle(p))) / (
         p.mean_stiffness
     )
     tc = p.mesh_period
