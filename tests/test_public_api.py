@@ -28,14 +28,14 @@ PUBLIC_NAMES = {
     # sweeps
     "sweep", "open_sweep", "SweepFile",
     # option and plotting modules
-    "analyses", "datasets", "friction", "stiffness", "models", "solvers", "plots",
+    "analyses", "codes", "datasets", "friction", "stiffness", "models", "solvers", "plots",
     # status and errors
     "Status", "GeardynError", "ParameterError", "ConfigError", "__version__",
 }  # fmt: skip
 
 #: Public submodules: everything else under geardyn is private (a leading underscore).
 PUBLIC_MODULES = {
-    "geardyn.analyses", "geardyn.cli", "geardyn.datasets", "geardyn.errors", "geardyn.friction",
+    "geardyn.analyses", "geardyn.cli", "geardyn.codes", "geardyn.datasets", "geardyn.errors", "geardyn.friction",
     "geardyn.models", "geardyn.paper", "geardyn.plots", "geardyn.solvers",
     "geardyn.status", "geardyn.stiffness",
     "geardyn.paper.table2",

@@ -17,9 +17,11 @@ Time integration (LTV and NLTV models, compiled batched engine)
 Saved data (NetCDF, Zarr)
     ``to_dataset()`` / ``from_dataset()`` of the results, :mod:`geardyn.datasets`
     (the categorical encoding of statuses and kinds, the attributes of every file)
+Vocabulary
+    :class:`Status`, :mod:`geardyn.codes` (the numeric codes of kernels and files)
 """
 
-from . import analyses, datasets, friction, models, plots, solvers, stiffness
+from . import analyses, codes, datasets, friction, models, plots, solvers, stiffness
 from ._engine.simulation import simulate, simulate_many
 from ._engine.trajectory import Trajectory, l_delta
 from ._hb.hbm import HarmonicBalance, harmonic_balance
@@ -78,6 +80,7 @@ __all__ = [
     "HarmonicBalance",
     "subharmonic_determinant",
     "SubharmonicDeterminant",
+    "codes",
     "friction",
     "stiffness",
     "plots",

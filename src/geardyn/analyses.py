@@ -22,9 +22,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._model.pair import GearPair
+from .codes import FloquetKind, ModelCode
 from .errors import ParameterError, check_int, check_keys
 from .models import Model, Project, RigidBody, make_model, make_rigid_body
 from .solvers import DoPri5, Record, Solver, SteadyState, build_options, make_solver, options_dict
+from .status import Status
 
 __all__ = [
     "Analysis",
@@ -42,8 +44,8 @@ __all__ = [
     "register",
 ]
 
-#: Floquet kinds, in the order of their codes (see :func:`geardyn.floquet`)
-KINDS = ("stable", "period_doubling", "saddle_node", "complex", "failed")
+#: Floquet kinds, in the order of their codes (:class:`geardyn.codes.FloquetKind`)
+KINDS = FloquetKind.labels()
 
 
 @dataclass(frozen=True)
@@ -162,7 +164,8 @@ class Floquet(Analysis):
 
         b = floquet_many(list(pairs))
         kind = np.asarray(b.kind).astype(object)
-        status = np.where(kind == "failed", "failed", "ok").astype(object)
+        failed = kind == FloquetKind.FAILED.label
+        status = np.where(failed, Status.FAILED.value, Status.OK.value).astype(object)
         return {"spectral_radius": b.spectral_radius, "kind": kind, "status_floquet": status}
 
 
@@ -352,7 +355,7 @@ def _periodic_starts(pairs: tuple[GearPair, ...]) -> tuple[tuple[float, float], 
     pb = periodic_many(list(pairs))
     out = []
     for p, st, x0 in zip(pairs, pb.status, pb.initial_state, strict=True):
-        ok = st == "ok" and bool(np.all(np.isfinite(x0)))
+        ok = st == Status.OK and bool(np.all(np.isfinite(x0)))
         out.append((float(x0[0]), float(x0[1])) if ok else initial_state(p, MeshCycle(p)))
     return tuple(out)
 
@@ -366,7 +369,7 @@ class LTV(_TimeIntegration):
     """
 
     name: ClassVar[str] = "ltv"
-    model: ClassVar[str] = "ltv"
+    model: ClassVar[str] = ModelCode.LTV.label
 
 
 @dataclass(frozen=True)
@@ -380,7 +383,7 @@ class NLTV(_TimeIntegration):
 
     rigid_body: RigidBody = Project()
     name: ClassVar[str] = "nltv"
-    model: ClassVar[str] = "nltv"
+    model: ClassVar[str] = ModelCode.NLTV.label
 
     def __post_init__(self) -> None:
         super().__post_init__()

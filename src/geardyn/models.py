@@ -54,6 +54,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from .codes import ModelCode, RigidBodyCode
 from .errors import ParameterError, check_int, check_real, from_registry
 
 __all__ = [
@@ -66,22 +67,29 @@ __all__ = [
     "Ground",
     "make_model",
     "make_rigid_body",
-    "RIGID_BODIES",
     "butterworth_coefficients",
+    "MODELS",
+    "RIGID_BODIES",
 ]
 
 
 class RigidBody:
-    """Base class of the rigid-body treatments of the NLTV model."""
+    """Base class of the rigid-body treatments of the NLTV model.
+
+    ``name`` is the treatment's word in the API and in files (a key of
+    :data:`RIGID_BODIES`), ``code`` its code in the compiled engine.
+    """
 
     name: ClassVar[str]
+    code: ClassVar[RigidBodyCode]
 
 
 @dataclass(frozen=True)
 class Project(RigidBody):
     """Vibratory velocities from ``delta'`` by the elastic mode shape (one DOF)."""
 
-    name: ClassVar[str] = "project"
+    name: ClassVar[str] = RigidBodyCode.PROJECT.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.PROJECT
 
 
 @dataclass(frozen=True)
@@ -102,7 +110,8 @@ class Filter(RigidBody):
 
     order: int = 4
     cutoff: float = 0.05
-    name: ClassVar[str] = "filter"
+    name: ClassVar[str] = RigidBodyCode.FILTER.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.FILTER
 
     def __post_init__(self) -> None:
         n = check_int("Filter.order", self.order, lo=1)
@@ -153,7 +162,8 @@ class Ground(RigidBody):
     frequency_ratio: float = 0.05
     damping_ratio: float = 0.5
     damper: str = "rigid_body"
-    name: ClassVar[str] = "ground"
+    name: ClassVar[str] = RigidBodyCode.GROUND.label
+    code: ClassVar[RigidBodyCode] = RigidBodyCode.GROUND
 
     def __post_init__(self) -> None:
         if self.stiffness is not None:
@@ -183,20 +193,22 @@ class Ground(RigidBody):
 
 
 class Model:
-    """Base class of the time-integration models."""
+    """Base class of the time-integration models (``name``: a key of :data:`MODELS`)."""
 
     name: ClassVar[str]
+    code: ClassVar[ModelCode]
 
 
 @dataclass(frozen=True)
 class LTV(Model):
     """Linear time-varying model: friction from the kinematic sliding velocity (eq. 6/7)."""
 
-    name: ClassVar[str] = "ltv"
+    name: ClassVar[str] = ModelCode.LTV.label
+    code: ClassVar[ModelCode] = ModelCode.LTV
 
     @property
     def label(self) -> str:
-        return "ltv"
+        return self.name
 
 
 @dataclass(frozen=True)
@@ -210,7 +222,8 @@ class NLTV(Model):
     """
 
     rigid_body: RigidBody = Project()
-    name: ClassVar[str] = "nltv"
+    name: ClassVar[str] = ModelCode.NLTV.label
+    code: ClassVar[ModelCode] = ModelCode.NLTV
 
     def __post_init__(self) -> None:
         if not isinstance(self.rigid_body, RigidBody):
@@ -223,12 +236,16 @@ class NLTV(Model):
         return f"nltv/{self.rigid_body.name}"
 
 
-#: the rigid-body treatments by name (the one registry of their names)
-RIGID_BODIES: dict[str, type[RigidBody]] = {c.name: c for c in (Project, Filter, Ground)}
+#: The models by name ("ltv", "nltv"): the one list of model names.
+MODELS: dict[str, type[Model]] = {cls.name: cls for cls in (LTV, NLTV)}
+#: The rigid-body treatments by name ("project", "filter", "ground"): the one list of their
+#: names (command line, analyses, stored trajectories).
+RIGID_BODIES: dict[str, type[RigidBody]] = {cls.name: cls for cls in (Project, Filter, Ground)}
 
 
 def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None = None) -> Model:
-    """The model object for ``model`` ("ltv", "nltv" or a :class:`Model`) and ``rigid_body``.
+    """The model object for ``model`` (a name of :data:`MODELS` or a :class:`Model`) and
+    ``rigid_body`` (a name of :data:`RIGID_BODIES` or a :class:`RigidBody`).
 
     Raises
     ------
@@ -244,7 +261,7 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
                 )
             return NLTV(rigid_body=make_rigid_body(rigid_body))
         return model
-    if model == "ltv":
+    if model == LTV.name:
         if rigid_body is not None:
             raise ParameterError(
                 "rigid_body",
@@ -253,9 +270,9 @@ def make_model(model: str | Model = "nltv", rigid_body: str | RigidBody | None =
                 "the LTV model has no rigid-body motion to treat",
             )
         return LTV()
-    if model == "nltv":
+    if model == NLTV.name:
         return NLTV(rigid_body=make_rigid_body("project" if rigid_body is None else rigid_body))
-    raise ParameterError("model", model, "'ltv', 'nltv' or a geardyn.models.Model")
+    raise ParameterError("model", model, f"one of {list(MODELS)} or a geardyn.models.Model")
 
 
 def make_rigid_body(spec: str | RigidBody | Any, field: str = "rigid_body") -> RigidBody:

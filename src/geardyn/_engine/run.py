@@ -10,6 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .._model.pair import GearPair
+from ..codes import FailureCode
 from ..models import Model
 from ..solvers import Record, Solver, SteadyState
 from ..status import Status
@@ -17,17 +18,11 @@ from . import kernels as K
 from .pack import Batch, pack
 from .trajectory import Trajectory
 
-_STATUS = {
-    K.ST_OK: Status.OK,
-    K.ST_DIVERGED: Status.DIVERGED,
-    K.ST_NOT_CONVERGED: Status.NOT_CONVERGED,
-    K.ST_FAILED: Status.FAILED,
-}
 _FAIL = {
-    1: "the adaptive step fell below 1e-14 t_c",
-    2: "the step budget (DoPri5.max_steps) was exhausted",
-    3: "more than 64 friction events within one step (chattering)",
-    4: "non-finite numbers",
+    FailureCode.STEP_UNDERFLOW: "the adaptive step fell below 1e-14 t_c",
+    FailureCode.STEP_BUDGET: "the step budget (DoPri5.max_steps) was exhausted",
+    FailureCode.EVENT_STORM: "more than 64 friction events within one step (chattering)",
+    FailureCode.NON_FINITE: "non-finite numbers",
 }
 
 
@@ -54,7 +49,7 @@ def run(
     record: Record,
     cycles: int,
     initial: Sequence[tuple[float, float]] | None,
-    divergence: float,
+    divergence: float | None,
     event_tol: float,
     threads: int | None,
 ) -> list[Trajectory]:
@@ -113,7 +108,7 @@ def execute(
     steady: SteadyState | None,
     record: Record,
     cycles: int,
-    divergence: float,
+    divergence: float | None,
     event_tol: float,
     threads: int | None,
 ) -> list[Trajectory]:
@@ -121,7 +116,7 @@ def execute(
     oi, cmax, cmin, rec, evr, xf = batch.outputs()
     with _threads(threads):
         K.run_batch(
-            solver.scheme,
+            int(solver.scheme),  # an int: numba compiles the kernel for int64
             batch.P,
             batch.IP,
             batch.SEG,
@@ -141,11 +136,24 @@ def execute(
         "cycles": cycles,
         "steady_state": None if steady is None else repr(steady),
         "record": repr(record),
-        "divergence": divergence,
         "event_tol": event_tol,
     }
     return [
-        _unpack(k, pairs[k], model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings)
+        _unpack(
+            k,
+            pairs[k],
+            model,
+            solver,
+            batch,
+            oi,
+            cmax,
+            cmin,
+            rec,
+            evr,
+            xf,
+            # the threshold this run used, m (the default is per pair)
+            {**settings, "divergence": float(batch.P[k, K.P_DIV])},
+        )  # fmt: skip
         for k in range(len(pairs))
     ]
 
@@ -171,7 +179,7 @@ def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int) ->
 
 def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings) -> Trajectory:
     o = oi[k]
-    status = _STATUS[int(o[K.O_STATUS])]
+    status = Status.from_code(int(o[K.O_STATUS]))
     ncyc = int(o[K.O_NCYC])
     s = batch.samples_per_cycle
     rc = batch.record_cycles
@@ -216,7 +224,7 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         time=time,
         phase=phase,
         delta=data[:, K.R_DELTA].copy(),
-        ddelta=data[:, K.R_DDELTA].copy(),
+        delta_dot=data[:, K.R_DELTA_DOT].copy(),
         rigid_velocity=data[:, K.R_U].copy(),
         rigid_extra=data[:, K.R_EXTRA].copy(),
         mu=data[:, K.R_MU0 : K.R_MU1 + 1].copy(),

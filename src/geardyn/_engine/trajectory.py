@@ -16,8 +16,8 @@ from .._model.mesh import Contact, MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
 from ..errors import ParameterError, check_int
-from ..models import NLTV, Filter, Ground, Model, Project, make_model
-from ..solvers import RK4, DoPri5, Solver
+from ..models import MODELS, NLTV, RIGID_BODIES, Model
+from ..solvers import SOLVERS, Solver
 from ..status import Status
 
 __all__ = ["Trajectory", "l_delta"]
@@ -44,7 +44,7 @@ class Trajectory:
         Mesh cycles completed.
     time : array
         Sample times, s (t = 0 at the entry of a tooth pair at the start of the run).
-    delta, ddelta : array
+    delta, delta_dot : array
         Dynamic transmission error (m) and its rate (m/s).
     rigid_velocity : array
         Rigid-body velocity entering the sliding velocity (m/s): 0 for the LTV and the
@@ -59,14 +59,15 @@ class Trajectory:
         if the run stopped early), m.
     events : array, shape (n_events, 4)
         Friction events (Coulomb-type laws, NLTV): time (s), tooth pair (0/1), friction
-        mode before and after (+1/-1 sliding, 0 held at V_s = 0). Capped by the record.
+        mode before and after (:class:`geardyn.codes.FrictionMode`: +1/-1 sliding, 0 held
+        at V_s = 0). Capped by the record.
     n_events : int
         Number of events in the run (may exceed ``len(events)``).
     steps, rhs_evaluations, rejected_steps : int
     period : int
         Period (in cycles) found by the steady-state test, 0 if none.
     final_state : array
-        State at the end of the run: (delta, ddelta, then the rigid-body/filter states).
+        State at the end of the run: (delta, delta_dot, then the rigid-body/filter states).
         Its first two entries can start another run (``initial=``).
     """
 
@@ -79,7 +80,7 @@ class Trajectory:
     time: NDArray[np.float64]
     phase: NDArray[np.float64]
     delta: NDArray[np.float64]
-    ddelta: NDArray[np.float64]
+    delta_dot: NDArray[np.float64]
     rigid_velocity: NDArray[np.float64]
     rigid_extra: NDArray[np.float64]
     mu: NDArray[np.float64]
@@ -140,15 +141,15 @@ class Trajectory:
         ag = p.inertia_pinion * p.base_radius_gear / jb
         u = self.rigid_velocity
         return (
-            ap * self.ddelta + u / p.base_radius_pinion,
-            -ag * self.ddelta + u / p.base_radius_gear,
+            ap * self.delta_dot + u / p.base_radius_pinion,
+            -ag * self.delta_dot + u / p.base_radius_gear,
         )
 
     @cached_property
     def _vib(self) -> tuple[NDArray, NDArray]:
         """The vibratory velocities the model feeds into friction (zero for LTV), rad/s."""
         if not isinstance(self.model, NLTV):
-            z = np.zeros_like(self.ddelta)
+            z = np.zeros_like(self.delta_dot)
             return z, z
         return self._vibratory
 
@@ -272,7 +273,7 @@ class Trajectory:
         t = self.phase * cyc.t_c
         k = cyc.stiffness(t)
         c = cyc.damping(t)
-        return k * (self.delta - cyc.static_te(t)) + c * (self.ddelta - cyc.static_te_rate(t))
+        return k * (self.delta - cyc.static_te(t)) + c * (self.delta_dot - cyc.static_te_rate(t))
 
     # -------------------------------------------------------------- spectra
     def spectrum(self, cycles: int | None = None, quantity: str = "delta") -> Spectrum:
@@ -283,11 +284,11 @@ class Trajectory:
         cycles : int, optional
             Whole cycles to analyse (default: every complete recorded cycle). Bins fall at
             multiples of ``f_mesh / cycles``; a period-1 response has lines at whole orders.
-        quantity : {"delta", "ddelta", "mesh_force", "friction_term"}
+        quantity : {"delta", "delta_dot", "mesh_force", "friction_term"}
         """
         series = {
             "delta": (self.delta, "m"),
-            "ddelta": (self.ddelta, "m/s"),
+            "delta_dot": (self.delta_dot, "m/s"),
             "mesh_force": (None, "N"),
             "friction_term": (None, "N"),
         }
@@ -340,7 +341,7 @@ class Trajectory:
         ds = xr.Dataset(
             {
                 "delta": (("time",), self.delta, _meta("m", "dynamic transmission error")),
-                "ddelta": (("time",), self.ddelta, _meta("m/s", "rate of the DTE")),
+                "delta_dot": (("time",), self.delta_dot, _meta("m/s", "rate of the DTE")),
                 "rigid_velocity": (
                     ("time",),
                     self.rigid_velocity,
@@ -401,14 +402,16 @@ class Trajectory:
 
     @classmethod
     def from_dataset(cls, ds) -> Trajectory:
-        """Rebuild a trajectory written by :meth:`to_dataset`."""
+        """Rebuild a trajectory written by :meth:`to_dataset` (also by versions that named
+        the rate ``ddelta``)."""
         if ds.attrs.get("geardyn_result") != "Trajectory":
             raise ParameterError("Trajectory.from_dataset(ds)", None, "a dataset from to_dataset()")
         a = ds.attrs
         pair = GearPair.from_dict(json.loads(a["pair"]))
         model = _model_from_dict(json.loads(a["model_json"]))
         sd = json.loads(a["solver_json"])
-        solver = RK4(**sd) if a["solver"] == "rk4" else DoPri5(**sd)
+        solver = _lookup("attrs['solver']", a["solver"], SOLVERS)(**sd)
+        rate = "delta_dot" if "delta_dot" in ds.variables else "ddelta"
         ev = np.stack(
             [
                 ds[k].values
@@ -426,7 +429,7 @@ class Trajectory:
             time=ds["time"].values,
             phase=ds["phase"].values,
             delta=ds["delta"].values,
-            ddelta=ds["ddelta"].values,
+            delta_dot=ds[rate].values,
             rigid_velocity=ds["rigid_velocity"].values,
             rigid_extra=ds["rigid_extra"].values,
             mu=ds["mu"].values,
@@ -451,18 +454,26 @@ def _meta(units: str, long_name: str) -> dict[str, str]:
 def _model_dict(model: Model) -> dict[str, Any]:
     if isinstance(model, NLTV):
         rb = model.rigid_body
-        return {"model": "nltv", "rigid_body": rb.name, **dataclasses.asdict(rb)}
-    return {"model": "ltv"}
+        return {"model": model.name, "rigid_body": rb.name, **dataclasses.asdict(rb)}
+    return {"model": model.name}
 
 
 def _model_from_dict(d: dict[str, Any]) -> Model:
-    if d["model"] == "ltv":
-        return make_model("ltv")
     d = dict(d)
-    name = d.pop("rigid_body")
-    d.pop("model")
-    cls = {"project": Project, "filter": Filter, "ground": Ground}[name]
-    return NLTV(rigid_body=cls(**d))
+    cls = _lookup("attrs['model_json'].model", d.pop("model"), MODELS)
+    if cls is not NLTV:
+        return cls()
+    rb = _lookup("attrs['model_json'].rigid_body", d.pop("rigid_body"), RIGID_BODIES)
+    return NLTV(rigid_body=rb(**d))
+
+
+def _lookup(field: str, name: Any, registry: dict[str, Any]) -> Any:
+    """``registry[name]``; a ParameterError naming the allowed names otherwise."""
+    if not isinstance(name, str) or name not in registry:
+        raise ParameterError(
+            f"Trajectory.from_dataset(ds).{field}", name, f"one of {list(registry)}"
+        )
+    return registry[name]
 
 
 def l_delta(ltv: Trajectory | float, nltv: Trajectory | float, *, cycles: int = 1) -> float:

@@ -54,6 +54,7 @@ from .._model.mesh import MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
 from .._model.validate import check_choice, check_pair
+from ..codes import FloquetKind
 from ..errors import ParameterError, check_int, check_memory, check_real, checked_keywords
 from ..status import Status
 from . import periodic as per
@@ -77,11 +78,12 @@ METHODS = ("auto", "closed_form", "expm", "quadrature", "integrate")
 FFT_SAMPLES = 4096
 
 _KIND_TEXT = {
-    "stable": "all Floquet multipliers inside the unit circle",
-    "period_doubling": "a real multiplier below -1: period-doubling (sub-harmonic) instability",
-    "saddle_node": "a real multiplier above +1: divergent (saddle-node) instability",
-    "complex": "a complex pair outside the unit circle (Neimark-Sacker)",
-    "failed": "the monodromy matrix is not finite",
+    FloquetKind.STABLE: "all Floquet multipliers inside the unit circle",
+    FloquetKind.PERIOD_DOUBLING: "a real multiplier below -1: period-doubling (sub-harmonic) "
+    "instability",
+    FloquetKind.SADDLE_NODE: "a real multiplier above +1: divergent (saddle-node) instability",
+    FloquetKind.COMPLEX: "a complex pair outside the unit circle (Neimark-Sacker)",
+    FloquetKind.FAILED: "the monodromy matrix is not finite",
 }
 
 
@@ -249,7 +251,7 @@ class LTVResponse(DatasetIO):
         DTE (m) and rate (m/s).
     status : Status
         OK; UNSTABLE (the run completed but the system is parametrically unstable,
-        so the response grows); DIVERGED (``|delta|`` passed ``divergence_limit``: the
+        so the response grows); DIVERGED (``|delta|`` passed the ``divergence`` threshold: the
         arrays stop at the last cycle before that).
     message : str
     cycles : int
@@ -355,12 +357,12 @@ def _resolve(
 def _floquet_from_monodromy(mono, cyc: LTVCycle, method: str) -> FloquetResult:
     m11, m12, m21, m22 = (float(x) for x in mono)
     lam1, lam2, rho, code = tr.classify_scalar(m11, m12, m21, m22)
-    kind = KIND_NAMES[code]
+    kind = FloquetKind(code)
     tc = cyc.tc
     mono_si = np.array([[m11, m12 * tc], [m21 / tc, m22]])
-    if kind == "failed":
+    if kind == FloquetKind.FAILED:
         status = Status.FAILED
-    elif kind == "stable":
+    elif kind == FloquetKind.STABLE:
         status = Status.OK
     else:
         status = Status.UNSTABLE
@@ -368,8 +370,8 @@ def _floquet_from_monodromy(mono, cyc: LTVCycle, method: str) -> FloquetResult:
     return FloquetResult(
         multipliers=np.array([lam1, lam2]),
         spectral_radius=rho,
-        stable=kind == "stable",
-        kind=kind,
+        stable=kind == FloquetKind.STABLE,
+        kind=kind.label,
         monodromy=mono_si,
         method=method,
         mesh_frequency_hz=1.0 / tc,
@@ -580,7 +582,7 @@ def ltv_response(
     samples_per_cycle: int = 64,
     initial: str | tuple[float, float] = "static",
     method: str = "auto",
-    divergence_limit: float | None = None,
+    divergence: float | None = None,
 ) -> LTVResponse:
     """Exact transient of the LTV DTE equation, sampled ``samples_per_cycle`` times a cycle.
 
@@ -602,9 +604,9 @@ def ltv_response(
         ``"zero"``: at rest at ``delta = 0``.
     method : str
         ``"auto"`` or an exact method of the module docstring.
-    divergence_limit : float, optional
-        Stop with status DIVERGED once ``|delta|`` exceeds this (m). Default
-        ``1e4 N / k_mean``.
+    divergence : float, optional
+        Divergence threshold, m (> 0): stop with status DIVERGED once ``|delta|`` exceeds
+        it. Default ``1e4 N / k_mean``.
 
     Returns
     -------
@@ -618,8 +620,8 @@ def ltv_response(
                  "fewer cycles or samples_per_cycle")  # fmt: skip
     cyc, meth = _resolve("ltv_response", pair, method)
     dref = cyc.delta_ref
-    limit = 1e4 * dref if divergence_limit is None else divergence_limit
-    limit = check_real("ltv_response(divergence_limit)", limit, lo=0.0, lo_open=True)
+    limit = 1e4 * dref if divergence is None else divergence
+    limit = check_real("ltv_response(divergence)", limit, lo=0.0, lo_open=True)
     tc = cyc.tc
     if isinstance(initial, str):
         check_choice("ltv_response(initial)", initial, _INITIAL)
@@ -715,8 +717,8 @@ class FloquetBatch(DatasetIO):
     multipliers : complex array (n, 2)
         Larger modulus first.
     kind_code : int8 array (n,)
-        Index into :data:`KIND_NAMES` (0 stable, 1 period_doubling, 2 saddle_node,
-        3 complex, 4 failed).
+        :class:`geardyn.codes.FloquetKind` (index into :data:`KIND_NAMES`: 0 stable,
+        1 period_doubling, 2 saddle_node, 3 complex, 4 failed).
     trace, determinant : float arrays (n,)
         Of the monodromy matrix (invariants, unit-free).
     mesh_frequency_hz : float array (n,)
@@ -762,13 +764,13 @@ class FloquetBatch(DatasetIO):
 
     @property
     def stable(self) -> NDArray[np.bool_]:
-        return self.kind_code == 0
+        return self.kind_code == FloquetKind.STABLE
 
     @property
     def status(self) -> NDArray[np.str_]:
         """Per-pair status values ("ok", "unstable", "failed")."""
         out = np.where(self.stable, Status.OK.value, Status.UNSTABLE.value)
-        return np.where(self.kind_code == 4, Status.FAILED.value, out)
+        return np.where(self.kind_code == FloquetKind.FAILED, Status.FAILED.value, out)
 
     def __len__(self) -> int:
         return self.spectral_radius.size
@@ -821,6 +823,7 @@ class PeriodicBatch(DatasetIO):
         Harmonics of delta as in :class:`PeriodicResponse` (H = 0 if not requested).
     spectral_radius : float array (n,)
     kind_code : int8 array (n,)
+        :class:`geardyn.codes.FloquetKind`, as in :class:`FloquetBatch`.
     status : str array (n,)
         "ok", "unstable" (periodic solution exists but is unstable) or "failed".
     mesh_frequency_hz : float array (n,)
@@ -929,7 +932,7 @@ def periodic_many(
     n = len(pairs)
     ptp, dmx, dmn = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
     cos, sin = np.full((n, harmonics + 1), np.nan), np.full((n, harmonics + 1), np.nan)
-    rho, code = np.full(n, np.nan), np.full(n, 4, dtype=np.int8)
+    rho, code = np.full(n, np.nan), np.full(n, FloquetKind.FAILED, dtype=np.int8)
     status = np.full(n, Status.FAILED.value, dtype=object)
     x0 = np.full((n, 2), np.nan)
     if n == 0:
@@ -950,7 +953,7 @@ def periodic_many(
         r = periodic_response(pairs[i], harmonics=max(harmonics, 1))
         ptp[i], dmx[i], dmn[i] = r.peak_to_peak, r.delta_max, r.delta_min
         rho[i] = r.floquet.spectral_radius
-        code[i] = KIND_NAMES.index(r.floquet.kind)
+        code[i] = FloquetKind[r.floquet.kind.upper()]
         status[i] = r.status.value
         x0[i] = (r.delta[0], r.delta_dot[0])
         if harmonics:
@@ -1063,7 +1066,7 @@ def floquet_zones(pair: GearPair, *, mesh_freq_hz: Any) -> list[Zone]:
     pm, pp = _char_poly_scan(pair, f)
     edge = functools.partial(brentq, xtol=1e-12, rtol=1e-11)  # a zone edge, refined
     zones: list[Zone] = []
-    for which, kind in ((0, "period_doubling"), (1, "saddle_node")):
+    for which, kind in ((0, FloquetKind.PERIOD_DOUBLING.label), (1, FloquetKind.SADDLE_NODE.label)):
         val = (pm, pp)[which]
 
         def g(x, which=which):

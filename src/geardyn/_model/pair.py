@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .. import friction as _friction
 from .. import stiffness as _stiffness
 from ..errors import ConfigError, ParameterError, check_int, check_keys, check_real
@@ -378,6 +380,16 @@ class GearPair:
     def mean_stiffness(self) -> float:
         """Mean mesh stiffness over a cycle, N/m."""
         return self.stiffness.mean(self.contact_ratio)
+
+    @_cached
+    def deflection_scale(self) -> float:
+        """Static deflection scale ``N / k_min + max |eps|``, m: the unit of the default
+        divergence threshold of :func:`geardyn.simulate` (1000 of it)."""
+        te = self.static_te
+        eps_max = 0.0
+        if not te.is_zero:
+            eps_max = abs(te.mean) + float(np.sum(np.abs(te.a)) + np.sum(np.abs(te.b)))
+        return self.normal_load / self.stiffness.bounds(self.contact_ratio)[0] + eps_max
 
     @property
     def natural_frequency_hz(self) -> float:

@@ -28,6 +28,7 @@ from .. import analyses as _analyses
 from .. import datasets
 from .._model.pair import GearPair
 from ..errors import ParameterError, check_int, check_memory
+from ..status import Status
 from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -39,8 +40,12 @@ _DONE_GROUP = "_geardyn"
 _DONE_ARRAY = "block_done"
 _NOT_COMPUTED = datasets.MISSING
 _STATUS_NAMES = datasets.STATUS_NAMES
+#: statuses from best to worst (the combined status of a point is its worst)
 _STATUS_RANK = {
-    s: i for i, s in enumerate(("ok", "unstable", "not_converged", "diverged", "failed"))
+    s.value: i
+    for i, s in enumerate(
+        (Status.OK, Status.UNSTABLE, Status.NOT_CONVERGED, Status.DIVERGED, Status.FAILED)
+    )
 }
 
 

@@ -61,7 +61,8 @@ def fig13_runs(quick: bool) -> tuple[Trajectory, Trajectory]:
     pair = fig13_pair()
     spc = 64 if quick else 128
     rec = Record(samples_per_cycle=spc, cycles=None)
-    ltv = simulate(pair, model="ltv", cycles=2000, solver=DoPri5(), record=rec, divergence=100.0)
+    div = 100.0 * pair.deflection_scale
+    ltv = simulate(pair, model="ltv", cycles=2000, solver=DoPri5(), record=rec, divergence=div)
     nltv = simulate(
         pair,
         model="nltv",
@@ -100,7 +101,7 @@ def trajectory_vars(tr: Trajectory, tag: str, dim: str) -> dict[str, tuple]:
     return {
         f"time_{tag}": var((dim,), tr.time, "s", f"sample time, {model} run"),
         f"delta_{tag}": var((dim,), tr.delta, "m", f"dynamic transmission error, {model} run"),
-        f"ddelta_{tag}": var((dim,), tr.ddelta, "m/s", f"rate of the DTE, {model} run"),
+        f"delta_dot_{tag}": var((dim,), tr.delta_dot, "m/s", f"rate of the DTE, {model} run"),
         f"mu_{tag}": var((dim, "tooth_pair"), tr.mu, "1", f"friction coefficient, {model} run"),
         f"status_{tag}": status_var((), tr.status, f"status of the {model} run"),
         f"cycles_{tag}": var((), tr.cycles, "1", f"mesh cycles integrated, {model} run"),
