@@ -327,11 +327,25 @@ def demo(ctx: click.Context, out_dir: Path) -> None:
     default=None,
     help="'local', a number of workers, or tcp://host:port (overrides [backend]).",
 )
-@click.option("--overwrite", is_flag=True, help="Replace a store that holds another sweep.")
+@click.option(
+    "--overwrite",
+    is_flag=True,
+    help="Replace a geardyn store that holds another sweep (never any other folder).",
+)
+@click.option(
+    "--force-resume",
+    is_flag=True,
+    help="Resume a store of this sweep although other code computed it.",
+)
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @_friendly
 def sweep_cmd(
-    sweep_toml: Path, store: Path | None, scheduler: str | None, overwrite: bool, no_progress: bool
+    sweep_toml: Path,
+    store: Path | None,
+    scheduler: str | None,
+    overwrite: bool,
+    force_resume: bool,
+    no_progress: bool,
 ) -> None:
     """Run the parameter sweep described in SWEEP_TOML (resumes an interrupted store).
 
@@ -352,6 +366,7 @@ def sweep_cmd(
         chunk_size=spec.chunk_size,
         progress=not no_progress,
         overwrite=overwrite,
+        force_resume=force_resume,
         axes=spec.axes,
     )
     click.echo(ds)

@@ -5,6 +5,8 @@ module             holds
 =================  ========================================================================
 ``grid``           :class:`Grid`, named axes over the fields of a :class:`GearPair`
 ``run``            :func:`sweep` and :func:`open_sweep`: blocks, stores, resume, Dask
+``store``          what makes a folder a store: marker, atomic creation, lock, checksums,
+                   flushing to disk, the code fingerprint of the spec hash
 ``file``           sweep descriptions in TOML (``geardyn sweep sweep.toml``)
 =================  ========================================================================
 

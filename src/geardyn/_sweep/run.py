@@ -17,6 +17,7 @@ import itertools
 import json
 import math
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -27,7 +28,8 @@ from numpy.typing import ArrayLike
 from .. import analyses as _analyses
 from .. import datasets
 from .._model.pair import GearPair
-from ..errors import ParameterError, check_int, check_memory
+from ..errors import ParameterError, check_int, check_memory, check_real
+from . import store as _store
 from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -35,7 +37,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["sweep", "open_sweep"]
 
-_DONE_GROUP = "_geardyn"
+_DONE_GROUP = _store.GROUP
 _DONE_ARRAY = "block_done"
 _NOT_COMPUTED = datasets.MISSING
 _STATUS_NAMES = datasets.STATUS_NAMES
@@ -53,6 +55,8 @@ def sweep(
     chunk_size: int = 256,
     progress: bool = True,
     overwrite: bool = False,
+    force_resume: bool = False,
+    lock_timeout: float = 10.0,
     axes: Mapping[str, ArrayLike] | None = None,
     **axis_values: ArrayLike,
 ) -> xr.Dataset:
@@ -67,8 +71,10 @@ def sweep(
         instances, e.g. ``["floquet", geardyn.analyses.NLTV(cycles=300)]``.
     store : path, optional
         Zarr store to write each finished block to. If it already holds blocks of the
-        same sweep (same pair, axes, analyses and settings), only missing blocks are
-        computed. Without a store, results are kept in memory only.
+        same sweep (same pair, axes, analyses and settings, computed by the same code),
+        each finished block is read back and only missing or damaged blocks are
+        computed. Without a store, results are kept in memory only. An existing folder
+        that is not a geardyn store (and not empty) is refused, never written to.
     scheduler : None, "local", int, str or distributed.Client
         ``None``: in process. ``"local"`` or an integer n: a ``dask.distributed``
         LocalCluster with 2 (or n) single-threaded worker processes, started and
@@ -79,7 +85,17 @@ def sweep(
     progress : bool
         Show a progress bar with ETA (tqdm).
     overwrite : bool
-        Discard an existing store of a different sweep instead of refusing.
+        Replace an existing geardyn store that cannot be resumed (another sweep, other
+        code, unreadable metadata) instead of refusing. Only a folder marked as a
+        geardyn store is ever replaced.
+    force_resume : bool
+        Resume a store of the same sweep although it was computed by other code (another
+        geardyn version, changed source of its kernels or analyses, other numpy, scipy
+        or numba versions), which is refused by default: the finished blocks are kept as
+        they are, so the dataset may mix results of both codes.
+    lock_timeout : float
+        Seconds to wait for the store's lock while another process writes it (>= 0);
+        then a :class:`~geardyn.ParameterError` names the store.
     axes, **axis_values : 1-D arrays
         Sweep axes by name, e.g. ``contact_ratio=np.linspace(1.1, 1.9, 100)``,
         ``speed_rpm=...``, ``mesh_freq_hz=...``, ``damping_ratio=...``, ``mu0=...``
@@ -90,7 +106,9 @@ def sweep(
     xarray.Dataset
         One dimension per axis (with units), the analyses' variables, a ``status`` per
         point (the worst of the analyses' statuses) and provenance attributes
-        (geardyn version, the pair, the analyses' settings).
+        (geardyn version, the pair, the analyses' settings). With a store, the attribute
+        ``blocks_repaired`` counts the finished blocks this call found damaged and
+        computed again (a :class:`RuntimeWarning` says so too).
     """
     all_axes = dict(axes or {})
     for k, v in axis_values.items():
@@ -98,6 +116,10 @@ def sweep(
             raise ParameterError(f"sweep axis {k!r}", v, "given once (axes= or keyword)")
         all_axes[k] = v
     chunk_size = check_int("sweep(chunk_size)", chunk_size, lo=1)
+    for field, flag in (("overwrite", overwrite), ("force_resume", force_resume)):
+        if not isinstance(flag, bool | np.bool_):
+            raise ParameterError(f"sweep({field})", flag, "True or False")
+    lock_timeout = check_real("sweep(lock_timeout)", lock_timeout, lo=0.0)
     if isinstance(analyses, str | _analyses.Analysis):
         analyses = [analyses]
     objs = [_analyses.by_name(a) for a in analyses]
@@ -109,11 +131,13 @@ def sweep(
     _check_size(all_axes, objs)  # before the axes' values are validated one by one
     grid = Grid(pair, all_axes)
     layout = _Layout(grid, objs, chunk_size)
+    _check_scheduler(scheduler)
+    if store is not None:
+        return _run_store(layout, store, scheduler, progress, bool(overwrite),
+                          bool(force_resume), lock_timeout)  # fmt: skip
     client, close = _client(scheduler)
     try:
-        if store is None:
-            return _run_memory(layout, client, progress)
-        return _run_store(layout, Path(store), client, progress, overwrite)
+        return _run_memory(layout, client, progress)
     finally:
         close()
 
@@ -134,30 +158,100 @@ def _check_size(axes: Mapping[str, ArrayLike], objs: list[_analyses.Analysis]) -
 def open_sweep(store: str | Path) -> xr.Dataset:
     """Open a sweep store (finished or partial) with categorical variables decoded.
 
-    Points of blocks not finished yet have NaN values and status ``"pending"``.
+    Parameters
+    ----------
+    store : path
+        A folder written by :func:`sweep` (or by an earlier geardyn).
+
+    Returns
+    -------
+    xarray.Dataset
+        As returned by :func:`sweep`. Points of blocks not finished yet have NaN values
+        and status ``"pending"``. Every finished block is read back with its checksums:
+        one that does not (a missing, truncated or altered chunk file) is shown as
+        pending too, counted in the attribute ``blocks_damaged``, and a
+        :class:`RuntimeWarning` says so; running the same sweep on the store again
+        computes it anew.
+
+    Raises
+    ------
+    ParameterError
+        If ``store`` is not a geardyn sweep store, or its metadata cannot be read.
     """
     import zarr
 
+    field = "open_sweep(store)"
     path = Path(store)
-    if not path.exists():
-        raise ParameterError("open_sweep(store)", str(store), "an existing sweep store")
+    if not path.is_dir():
+        raise ParameterError(field, str(store), "an existing sweep store (a folder written by "
+                             "geardyn.sweep)")  # fmt: skip
+    ours = _store.marker(path) is not None
+    if not ours and not _store.is_legacy(path):
+        raise ParameterError(
+            field,
+            str(store),
+            "a geardyn sweep store (a folder written by geardyn.sweep)",
+            "this folder has no _geardyn marker group",
+        )
     import xarray as xr  # deferred: importing xarray costs ~0.4 s
 
-    ds = xr.open_zarr(path, consolidated=False, mask_and_scale=False).load()
-    done = np.asarray(zarr.open_group(str(path), mode="r")[_DONE_GROUP][_DONE_ARRAY][...])
-    dims = json.loads(ds.attrs["sweep_axes"])
-    block = json.loads(ds.attrs["block_shape"])
-    mask = done.astype(bool)
+    try:
+        root = zarr.open_group(str(path), mode="r")
+        done_arr = root[_DONE_GROUP][_DONE_ARRAY]
+        ds = xr.open_zarr(path, consolidated=False, mask_and_scale=False, chunks=None)
+        dims = json.loads(ds.attrs["sweep_axes"])
+        block = json.loads(ds.attrs["block_shape"])
+    except Exception as exc:  # noqa: BLE001 - any unreadable metadata: say what and where
+        hint = "; running the same sweep on it with overwrite=True replaces it" if ours else ""
+        raise ParameterError(
+            field, str(store), "a readable geardyn sweep store",
+            f"its metadata cannot be read: {type(exc).__name__}: {exc}{hint}",
+        ) from None  # fmt: skip
+    done, bad = _read_done(done_arr)
+    trusted = [b for b in np.ndindex(done.shape) if done[b]]
+    values = {}
+    for name in ds.data_vars:
+        values[name], bad_v = _store.read_blocks(path, name, root[name], trusted, ours)
+        for b, why in bad_v.items():
+            bad.setdefault(b, why)
+    mask = done.copy()
+    for b in bad:
+        mask[b] = False
+    if bad:
+        warnings.warn(
+            f"{store}: {len(bad)} finished block(s) do not read back "
+            f"(first: {next(iter(bad.values()))}); they are shown as pending: running the "
+            "same sweep on the store computes them again",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     for axis, c in enumerate(block):
         mask = np.repeat(mask, c, axis=axis)
     mask = mask[tuple(slice(0, ds.sizes[d]) for d in dims)]
     ds.attrs["completed_points"] = int(mask.sum())
+    ds.attrs["blocks_damaged"] = len(bad)
     ds.attrs.setdefault(_FAILURES, "{}")
+    m = xr.DataArray(mask, dims=dims)
     for name, var in ds.data_vars.items():
-        m = xr.DataArray(mask, dims=dims)
         fill = _NOT_COMPUTED if datasets.is_categorical(var.attrs) else np.nan
-        ds[name] = var.where(m, fill).astype(var.dtype)
-    return _decode(ds)
+        ds[name] = var.copy(data=values[name]).where(m, fill).astype(var.dtype)
+    return _decode(ds.load())
+
+
+def _read_done(done_arr: Any) -> tuple[np.ndarray, dict[tuple[int, ...], str]]:
+    """The blocks' done flags; a flag whose chunk does not read back counts as not done
+    (and is reported)."""
+    bad: dict[tuple[int, ...], str] = {}
+    try:
+        return np.asarray(done_arr[...]).astype(bool), bad
+    except Exception:  # noqa: BLE001 - find the damaged flags one by one
+        done = np.zeros(done_arr.shape, dtype=bool)
+    for b in np.ndindex(done.shape):
+        try:
+            done[b] = bool(done_arr[b])
+        except Exception as exc:  # noqa: BLE001 - a damaged chunk of the flags
+            bad[b] = f"{_DONE_ARRAY}: {type(exc).__name__}: {exc}"
+    return done, bad
 
 
 # ---------------------------------------------------------------------------
@@ -199,18 +293,28 @@ class _Layout:
         return _STATUS_NAMES if var.dtype == "status" else var.categories
 
     def spec(self) -> dict[str, Any]:
-        from .._version import __version__
-
+        """What the sweep is: the pair, the axes, the analyses with their settings, the
+        blocks."""
         return {
-            "geardyn_version": __version__,
             "pair": self.grid.base.to_dict(),
             "axes": {a.name: a.values.tolist() for a in self.grid.axes},
             "analyses": [_jsonable(a.settings()) for a in self.analyses],
             "chunks": list(self.chunks),
         }
 
-    def spec_hash(self) -> str:
+    def sweep_hash(self) -> str:
+        """Hash of :meth:`spec`: equal for the same sweep, whatever code computes it."""
         text = json.dumps(self.spec(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def code_hash(self) -> str:
+        """Hash of the code that computes the numbers (see
+        :func:`geardyn._sweep.store.code_fingerprint`)."""
+        return _store.code_fingerprint(self.analyses)
+
+    def spec_hash(self) -> str:
+        """Hash of everything that decides the results: the sweep and the code."""
+        text = f"{self.sweep_hash()} {self.code_hash()}"
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def template(self, lazy: bool) -> xr.Dataset:
@@ -250,6 +354,8 @@ class _Layout:
             "sweep_axes": json.dumps(list(grid.dims)),
             "block_shape": json.dumps(list(self.chunks)),
             "spec_hash": self.spec_hash(),
+            "sweep_hash": self.sweep_hash(),
+            "code_hash": self.code_hash(),
             "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         }
         return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -412,19 +518,39 @@ def _decode(ds: xr.Dataset) -> xr.Dataset:
 # ---------------------------------------------------------------------------
 
 
-def _client(scheduler: Any):
-    if scheduler is None:
-        return None, lambda: None
+def _check_scheduler(scheduler: Any) -> None:
+    """Refuse a scheduler that :func:`_client` cannot use, before any work."""
+    if scheduler is None or scheduler == "local":
+        return
+    if isinstance(scheduler, int) and not isinstance(scheduler, bool):
+        check_int("sweep(scheduler)", scheduler, lo=1)
+        return
+    if isinstance(scheduler, str) and scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        return
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
     except ImportError:  # pragma: no cover
         raise ParameterError(
             "sweep(scheduler)", scheduler, "None (dask.distributed missing)"
         ) from None
+    if not isinstance(scheduler, Client):
+        raise ParameterError(
+            "sweep(scheduler)",
+            scheduler,
+            "None, 'local', a number of workers, a scheduler address 'tcp://...', or a Client",
+        )
+
+
+def _client(scheduler: Any):
+    if scheduler is None:
+        return None, lambda: None
+    _check_scheduler(scheduler)
+    from dask.distributed import Client, LocalCluster
+
     if isinstance(scheduler, Client):
         return scheduler, lambda: None
-    if scheduler == "local" or (isinstance(scheduler, int) and not isinstance(scheduler, bool)):
-        n = 2 if scheduler == "local" else check_int("sweep(scheduler)", scheduler, lo=1)
+    if scheduler == "local" or isinstance(scheduler, int):
+        n = 2 if scheduler == "local" else scheduler
         cluster = LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
         )
@@ -435,14 +561,8 @@ def _client(scheduler: Any):
             cluster.close()
 
         return client, close
-    if isinstance(scheduler, str) and scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        client = Client(scheduler)
-        return client, client.close
-    raise ParameterError(
-        "sweep(scheduler)",
-        scheduler,
-        "None, 'local', a number of workers, a scheduler address 'tcp://...', or a Client",
-    )
+    client = Client(scheduler)
+    return client, client.close
 
 
 def _execute(layout: _Layout, todo: list[tuple[int, ...]], client, progress: bool):
@@ -548,66 +668,201 @@ def _block_key(b: tuple[int, ...]) -> str:
 
 
 def _zarr_encoding(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
-    """Zarr format 3 keeps the CF ``_FillValue`` apart from the array's own fill value:
-    set the latter to MISSING too, so that blocks not written yet read as not computed."""
-    import zarr
-
-    if int(zarr.__version__.split(".")[0]) < 3:  # pragma: no cover - format 2: _FillValue is it
-        return {}
-    return {
-        name: {"fill_value": np.int8(_NOT_COMPUTED)}
-        for name, var in ds.data_vars.items()
-        if datasets.is_categorical(var.attrs)
+    """Every array (coordinates too) with a crc32c checksum of each chunk. Zarr format 3
+    keeps the CF ``_FillValue`` apart from the array's own fill value: set the latter to
+    MISSING too, so that blocks not written yet read as not computed."""
+    enc: dict[str, dict[str, Any]] = {
+        name: {"compressors": _store.codecs()} for name in ds.variables
     }
+    for name, var in ds.data_vars.items():
+        if datasets.is_categorical(var.attrs):
+            enc[name]["fill_value"] = np.int8(_NOT_COMPUTED)
+    return enc
 
 
-def _run_store(layout: _Layout, path: Path, client, progress: bool, overwrite: bool):
+_STORE = "sweep(store)"
+_REPLACE = "pass overwrite=True (geardyn sweep --overwrite) to replace it"
+
+
+def _run_store(layout: _Layout, store: str | Path, scheduler: Any, progress: bool,
+               overwrite: bool, force_resume: bool, lock_timeout: float) -> xr.Dataset:  # fmt: skip
+    """Create, or check and resume, the store; compute the blocks not done; return the
+    store's dataset. The store's lock is held throughout."""
     import zarr
 
-    spec_hash = layout.spec_hash()
-    if path.exists():
+    path = Path(store).resolve()
+    _refuse_foreign(path, store)  # before the lock: no trace beside a folder not ours
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(_STORE, str(store), "a path whose parent folder can be created",
+                             str(exc)) from None  # fmt: skip
+    with _store.locked(path, lock_timeout, _STORE):
+        _store.clean_leftovers(path)
+        _refuse_foreign(path, store)
+        _prepare(layout, path, store, overwrite, force_resume)
+        root = zarr.open_group(str(path), mode="r+")
+        todo, repaired = _verify(layout, path, root, store)
+        client, close = _client(scheduler)
         try:
-            existing = zarr.open_group(str(path), mode="r")
-            old_hash = existing.attrs.get("spec_hash")
-        except Exception:  # noqa: BLE001 - anything unreadable is not our store
-            old_hash = None
-        if old_hash != spec_hash:
-            if not overwrite:
-                raise ParameterError(
-                    "sweep(store)",
-                    str(path),
-                    "a new path, or a store of this same sweep (to resume)",
-                    "it holds a different sweep; pass overwrite=True to replace it",
-                )
-            import shutil
+            _fill(layout, path, root, todo, client, progress)
+        finally:
+            close()
+        ds = open_sweep(path)
+    ds.attrs["blocks_repaired"] = repaired
+    return ds
 
-            shutil.rmtree(path)
-    if not path.exists():
-        template = layout.template(lazy=True)
-        template.to_zarr(path, mode="w", compute=False, consolidated=False,
-                         encoding=_zarr_encoding(template))  # fmt: skip
-        root = zarr.open_group(str(path), mode="a")
-        grp = root.require_group(_DONE_GROUP)
-        grp.create_array(
-            _DONE_ARRAY,
-            shape=layout.nblocks,
-            chunks=(1,) * len(layout.nblocks),
-            dtype="int8",
-            fill_value=0,
+
+def _refuse_foreign(path: Path, shown: str | Path) -> None:
+    """Refuse a file, or a folder that is neither empty nor a geardyn store."""
+    if path.exists() and not path.is_dir():
+        raise ParameterError(_STORE, str(shown), "a folder (a new path or a sweep store)",
+                             "it is a file")  # fmt: skip
+    if not path.is_dir() or _store.marker(path) is not None or not any(path.iterdir()):
+        return
+    if _store.is_legacy(path):
+        raise ParameterError(
+            _STORE, str(shown), "a new path, or a store of this version of geardyn",
+            "it is a sweep store of an earlier geardyn, without the marker of today's "
+            "stores: open_sweep reads it; sweep neither resumes nor replaces it",
+        )  # fmt: skip
+    raise ParameterError(
+        _STORE, str(shown), "a new path, an empty folder or a geardyn sweep store",
+        "this folder is not a geardyn store (it has no _geardyn marker group): "
+        "geardyn neither writes into it nor deletes it",
+    )  # fmt: skip
+
+
+def _prepare(layout: _Layout, path: Path, shown: str | Path, overwrite: bool,
+             force_resume: bool) -> None:  # fmt: skip
+    """Leave a store to resume as it is, or create the store (replacing one that cannot be
+    resumed if ``overwrite``), or refuse."""
+    replace = False
+    if path.exists() and any(path.iterdir()):
+        why, hint = _why_not_resumable(layout, path, force_resume)
+        if why is None:
+            return
+        if not overwrite:
+            raise ParameterError(_STORE, str(shown), "a new path, or a store of this same "
+                                 "sweep (to resume)", f"{why}; {hint}")  # fmt: skip
+        replace = True
+    _store.create(path, lambda tmp: _build(layout, tmp), replace=replace)
+
+
+def _why_not_resumable(layout: _Layout, path: Path, force_resume: bool) -> tuple[str | None, str]:
+    """Why the geardyn store at ``path`` cannot be resumed by this sweep (None if it can),
+    and what to do."""
+    import zarr
+
+    try:
+        root = zarr.open_group(str(path), mode="r")
+        attrs = dict(root.attrs)
+        root[_DONE_GROUP][_DONE_ARRAY]
+        for name in layout.variables:
+            root[name]
+    except Exception as exc:  # noqa: BLE001 - a store of ours that cannot be opened
+        return (
+            f"it is a geardyn store that cannot be opened ({type(exc).__name__}: {exc})",
+            _REPLACE,
         )
-    root = zarr.open_group(str(path), mode="a")
-    done_arr = root[_DONE_GROUP][_DONE_ARRAY]
-    done = np.asarray(done_arr[...]).astype(bool)
-    todo = [b for b in layout.blocks() if not done[b]]
+    if attrs.get("sweep_hash") != layout.sweep_hash():
+        return "it holds a different sweep", _REPLACE
+    old, new = attrs.get("code_hash"), layout.code_hash()
+    if old == new:
+        return None, ""
+    if force_resume:
+        resumed = json.loads(attrs.get("force_resumed", "[]"))
+        root = zarr.open_group(str(path), mode="r+")
+        root.attrs["force_resumed"] = json.dumps([*resumed, new])
+        _store.sync([path / "zarr.json"], path)
+        return None, ""
+    return (
+        f"it holds this sweep computed by other code (code hash {old}, now {new}: another "
+        "geardyn version, changed geardyn source, or other numpy, scipy or numba versions), "
+        "whose finished blocks may differ from what this code computes",
+        "pass force_resume=True (geardyn sweep --force-resume) to resume it anyway, or "
+        "overwrite=True (--overwrite) to replace it",
+    )
+
+
+def _build(layout: _Layout, folder: Path) -> None:
+    """Write a new, empty store into ``folder`` (which holds the marker already)."""
+    import zarr
+
+    template = layout.template(lazy=True)
+    template.to_zarr(folder, mode="a", compute=False, consolidated=False, zarr_format=3,
+                     encoding=_zarr_encoding(template))  # fmt: skip
+    _store.step("template_written")
+    root = zarr.open_group(str(folder), mode="a")
+    root[_DONE_GROUP].create_array(
+        _DONE_ARRAY,
+        shape=layout.nblocks,
+        chunks=(1,) * len(layout.nblocks),
+        dtype="int8",
+        fill_value=0,
+        compressors=_store.codecs(),
+    )
+    _store.step("done_array_made")
+
+
+_WRITE_ALL = {"write_empty_chunks": True}  # a chunk file for every block: missing = lost
+
+
+def _verify(layout: _Layout, path: Path, root: Any, shown: str | Path):
+    """Read back every block marked done; a block that does not (missing, truncated or
+    altered chunk) loses its flag and is computed again. Coordinates that do not read
+    back or differ are written again. Returns the blocks to compute and the number of
+    damaged blocks."""
+    done_arr = root[_DONE_GROUP][_DONE_ARRAY].with_config(_WRITE_ALL)
+    done, bad = _read_done(done_arr)
+    trusted = [b for b in layout.blocks() if done[b]]
+    for name in layout.variables:
+        _, bad_v = _store.read_blocks(path, name, root[name], trusted, check_files=True)
+        for b, why in bad_v.items():
+            bad.setdefault(b, why)
+    fixed = []
+    for name, coord in layout.template(lazy=True).coords.items():
+        arr = root[name]
+        files = [_store.chunk_file(path, name, arr, c) for c in np.ndindex(arr.cdata_shape)]
+        try:
+            ok = all(f.is_file() for f in files) and np.array_equal(arr[...], coord.values)
+        except Exception:  # noqa: BLE001 - a damaged chunk of a coordinate
+            ok = False
+        if not ok:
+            arr.with_config(_WRITE_ALL)[...] = coord.values
+            _store.sync(files, path)
+            fixed.append(name)
+    if bad:
+        for b in bad:
+            done_arr[b] = 0
+        _store.sync([_store.chunk_file(path, f"{_DONE_GROUP}/{_DONE_ARRAY}", done_arr, b)
+                     for b in bad], path)  # fmt: skip
+    if bad or fixed:
+        what = [f"{len(bad)} finished block(s) do not read back (first: "
+                f"{next(iter(bad.values()))}): computing them again"] if bad else []  # fmt: skip
+        what += [f"coordinate(s) {fixed} written again"] if fixed else []
+        warnings.warn(f"{shown}: " + "; ".join(what), RuntimeWarning, stacklevel=4)
+    return [b for b in layout.blocks() if not done[b] or b in bad], len(bad)
+
+
+def _fill(layout: _Layout, path: Path, root: Any, todo: list, client, progress: bool) -> None:
+    """Compute the blocks ``todo`` and write each: data, flushed to disk, then its flag."""
+    done_arr = root[_DONE_GROUP][_DONE_ARRAY].with_config(_WRITE_ALL)
+    arrays = {name: root[name].with_config(_WRITE_ALL) for name in layout.variables}
     failures = json.loads(root.attrs.get(_FAILURES, "{}"))
     for b, res in _execute(layout, todo, client, progress):
         region = layout.region(b)
         if msg := res.pop(_analyses.MESSAGE):
             failures[_block_key(b)] = msg
             root.attrs[_FAILURES] = json.dumps(failures, sort_keys=True)
+        files = [path / "zarr.json"] if msg else []
         for name, arr in res.items():
-            var = layout.variables[name]
-            sel = region + (slice(None),) * len(var.extra_dims)
-            root[name][sel] = arr
-        done_arr[b] = 1  # only after the block's data are written
-    return open_sweep(path)
+            extra = (0,) * len(layout.variables[name].extra_dims)
+            arrays[name][region + (slice(None),) * len(extra)] = arr
+            files.append(_store.chunk_file(path, name, arrays[name], b + extra))
+        _store.step("block_written")
+        _store.sync(files, path)
+        _store.step("block_synced")
+        done_arr[b] = 1  # only after the block's data are on disk
+        _store.sync([_store.chunk_file(path, f"{_DONE_GROUP}/{_DONE_ARRAY}", done_arr, b)], path)
+        _store.step("block_done")
