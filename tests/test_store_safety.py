@@ -473,3 +473,18 @@ def test_leftovers_of_killed_creations_are_deleted_look_alikes_are_not(tmp_path,
     xr.testing.assert_identical(_sweep(store).drop_attrs(), fresh)
     assert sorted(os.listdir(tmp_path)) == sorted([".s.zarr.geardyn-lock", mine.name, "s.zarr"])
     assert (mine / "keep.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"force_resume": "yes"}, r"sweep\(force_resume\) = 'yes'.*True or False"),
+        ({"overwrite": 1}, r"sweep\(overwrite\) = 1.*True or False"),
+        ({"lock_timeout": -1.0}, r"sweep\(lock_timeout\) = -1.0.*>= 0"),
+        ({"lock_timeout": float("nan")}, r"sweep\(lock_timeout\)"),
+    ],
+)
+def test_bad_store_options_fail_before_work(tmp_path, kwargs, pattern):
+    with pytest.raises(geardyn.ParameterError, match=pattern):
+        _sweep(tmp_path / "never.zarr", **kwargs)
+    assert os.listdir(tmp_path) == []
