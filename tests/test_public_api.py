@@ -35,8 +35,8 @@ PUBLIC_NAMES = {
 
 #: Public submodules: everything else under geardyn is private (a leading underscore).
 PUBLIC_MODULES = {
-    "geardyn.analyses", "geardyn.cli", "geardyn.codes", "geardyn.datasets", "geardyn.errors", "geardyn.friction",
-    "geardyn.models", "geardyn.paper", "geardyn.plots", "geardyn.solvers",
+    "geardyn.analyses", "geardyn.cli", "geardyn.codes", "geardyn.datasets", "geardyn.errors",
+    "geardyn.friction", "geardyn.models", "geardyn.paper", "geardyn.plots", "geardyn.solvers",
     "geardyn.status", "geardyn.stiffness",
     "geardyn.paper.table2",
 }  # fmt: skip
