@@ -105,9 +105,10 @@ def test_no_bare_code_literals_in_kernels_and_packing():
 
 
 def _pack(pair, model, solver=None):
-    return P.pack(
-        [pair], model, solver or solvers.DoPri5(), None, solvers.Record(), 2, None, None, 1e-12
-    )
+    from geardyn._engine.spec import RunSpec
+
+    spec = RunSpec(model, solver or solvers.DoPri5(), None, solvers.Record(), 2)
+    return P.pack([pair], spec, None)
 
 
 @pytest.mark.parametrize("rigid_body", list(models.RIGID_BODIES))

@@ -295,12 +295,14 @@ class _TimeIntegration(Analysis):
 
     def _shooting_runs(self, pairs: list[GearPair]):
         from ._engine.shoot import periodic_runs
+        from ._engine.spec import RunSpec
         from ._ltv import batch as _batch
 
         m11, m12, m21, m22, *_, tc = _batch.floquet_arrays(pairs)
         jac = np.stack([np.stack([m11, m12 * tc], -1), np.stack([m21 / tc, m22], -1)], -2)
-        trajs, _ = periodic_runs(pairs, self._model(), self.solver, self.steady_state,
-                                 self.cycles, self._initial(pairs), jac)  # fmt: skip
+        spec = RunSpec(self._model(), self.solver, self.steady_state,
+                       Record(samples_per_cycle=0), self.cycles)  # fmt: skip
+        trajs, _ = periodic_runs(pairs, spec, self._initial(pairs), jac)
         return trajs
 
     def compute(self, pairs):

@@ -4,7 +4,8 @@
 module             holds
 =================  ========================================================================
 ``kernels``        numba kernels: right-hand side, RK4 and Dormand-Prince 5(4), events
-``pack``           GearPair + model + solver options -> the flat arrays the kernels read
+``spec``           :class:`RunSpec`: model, solver and run control of one batch
+``pack``           GearPair + RunSpec -> the flat arrays the kernels read
 ``run``            the batch runner: pack, call the kernel, unpack into trajectories
 ``shoot``          periodic orbits by shooting on the one-cycle map (accelerated starts)
 ``simulation``     the verbs :func:`simulate` and :func:`simulate_many`

@@ -15,9 +15,10 @@ from ..codes import FrictionCode, RigidBodyCode, StepGrading, StiffnessForm
 from ..errors import ParameterError
 from ..friction import Arctan, Coulomb, FrictionLaw, KelleyLemanski, NoFriction
 from ..models import NLTV, Filter, Ground, Model, Project, butterworth_coefficients
-from ..solvers import RK4, DoPri5, Record, Solver, SteadyState
+from ..solvers import RK4, DoPri5
 from ..stiffness import FourierSeries, Rectangular, Sampled
 from . import kernels as K
+from .spec import RunSpec
 
 _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
 #: friction laws with a jump at V_s = 0: the NLTV model locates their events
@@ -200,20 +201,13 @@ def _rk4_schedule(seg, pair, cyc, model, solver, t0, t1, wmax) -> None:
 
 def pack(
     pairs: Sequence[GearPair],
-    model: Model,
-    solver: Solver,
-    steady: SteadyState | None,
-    record: Record,
-    cycles: int,
+    spec: RunSpec,
     initial: Sequence[tuple[float, float]] | None,
-    divergence: float | None,
-    event_tol: float,
 ) -> Batch:
-    """Fill the batch arrays (validation of the arguments is done by the caller).
-
-    ``divergence`` is the threshold of :func:`divergence_threshold` (m, or None for the
-    default of each pair).
-    """
+    """Fill the batch arrays for ``spec`` (validated by the caller); ``initial``: one start
+    (delta m, delta' m/s) per pair, or None for the static start."""
+    model, solver, divergence, event_tol = spec.model, spec.solver, spec.divergence, spec.event_tol
+    cycles = spec.cycles
     n = len(pairs)
     cycs = [MeshCycle(p) for p in pairs]
     nseg = [len(c.breakpoints) for c in cycs]
@@ -355,15 +349,17 @@ def pack(
         record_cycles=0,
         event_capacity=0,
     )
-    return with_control(batch, steady, record, cycles)
+    return with_control(batch, spec)
 
 
-def with_control(batch: Batch, steady: SteadyState | None, record: Record, cycles: int) -> Batch:
-    """The batch with its run-control fields set: cycle budget, steady-state test, record.
+def with_control(batch: Batch, spec: RunSpec) -> Batch:
+    """The batch with the run-control fields of ``spec`` set: cycle budget, steady-state
+    test, record.
 
     Everything else (the pairs, the model, the solver, the step schedule) is kept, so one
     packed batch can be run again with other budgets or starts.
     """
+    steady, record, cycles = spec.steady, spec.record, spec.cycles
     rc = record.kept_cycles(cycles)
     P, IP = batch.P.copy(), batch.IP.copy()
     IP[:, K.Q_CYCLES] = cycles

@@ -11,11 +11,10 @@ import numpy as np
 
 from .._model.pair import GearPair
 from ..codes import FailureCode
-from ..models import Model
-from ..solvers import Record, Solver, SteadyState
 from ..status import Status
 from . import kernels as K
 from .pack import Batch, pack
+from .spec import RunSpec
 from .trajectory import Trajectory
 
 _FAIL = {
@@ -43,16 +42,11 @@ def _threads(n: int | None) -> Iterator[None]:
 
 def run(
     pairs: Sequence[GearPair],
-    model: Model,
-    solver: Solver,
-    steady: SteadyState | None,
-    record: Record,
-    cycles: int,
+    spec: RunSpec,
     initial: Sequence[tuple[float, float]] | None,
-    divergence: float | None,
-    event_tol: float,
     threads: int | None,
 ) -> list[Trajectory]:
+    """Pack, run and unpack a batch (arguments validated by the caller)."""
     n = len(pairs)
     if threads is None and n >= _SPLIT_MIN and _overlap_allowed():
         # two interleaved halves in two threads: one half's packing (Python) overlaps the
@@ -63,9 +57,7 @@ def run(
         def half(idx: list[int]) -> list[Trajectory]:
             init = None if initial is None else [initial[i] for i in idx]
             sub = [pairs[i] for i in idx]
-            b = pack(sub, model, solver, steady, record, cycles, init, divergence, event_tol)
-            return execute(b, sub, model, solver, steady, record, cycles, divergence,
-                           event_tol, None)  # fmt: skip
+            return execute(pack(sub, spec, init), sub, spec, None)
 
         with ThreadPoolExecutor(max_workers=2, thread_name_prefix="geardyn-half") as ex:
             parts = list(ex.map(half, halves))
@@ -74,9 +66,7 @@ def run(
             for i, tr in zip(idx, part, strict=True):
                 out[i] = tr
         return out
-    batch = pack(pairs, model, solver, steady, record, cycles, initial, divergence, event_tol)
-    return execute(batch, pairs, model, solver, steady, record, cycles, divergence, event_tol,
-                   threads)  # fmt: skip
+    return execute(pack(pairs, spec, initial), pairs, spec, threads)
 
 
 #: batches at least this large run as two overlapping halves (see :func:`run`)
@@ -101,22 +91,13 @@ def threadsafe_parallel() -> bool:
 
 
 def execute(
-    batch: Batch,
-    pairs: Sequence[GearPair],
-    model: Model,
-    solver: Solver,
-    steady: SteadyState | None,
-    record: Record,
-    cycles: int,
-    divergence: float | None,
-    event_tol: float,
-    threads: int | None,
+    batch: Batch, pairs: Sequence[GearPair], spec: RunSpec, threads: int | None
 ) -> list[Trajectory]:
     """Run a packed batch and read its results back into Trajectory objects."""
     oi, cmax, cmin, rec, evr, xf = batch.outputs()
     with _threads(threads):
         K.run_batch(
-            int(solver.scheme),  # an int: numba compiles the kernel for int64
+            int(spec.solver.scheme),  # an int: numba compiles the kernel for int64
             batch.P,
             batch.IP,
             batch.SEG,
@@ -132,18 +113,13 @@ def execute(
             evr,
             xf,
         )
-    settings = {
-        "cycles": cycles,
-        "steady_state": None if steady is None else repr(steady),
-        "record": repr(record),
-        "event_tol": event_tol,
-    }
+    settings = spec.settings()
     return [
         _unpack(
             k,
             pairs[k],
-            model,
-            solver,
+            spec.model,
+            spec.solver,
             batch,
             oi,
             cmax,

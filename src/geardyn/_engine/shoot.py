@@ -23,11 +23,11 @@ import numpy as np
 
 from .._model.pair import GearPair
 from ..codes import StatusCode
-from ..models import Model
-from ..solvers import Record, Solver, SteadyState
+from ..solvers import Record, Solver
 from . import kernels as K
 from .pack import Batch, pack, with_control
 from .run import execute
+from .spec import RunSpec
 from .trajectory import Trajectory
 
 
@@ -52,15 +52,10 @@ def _one_cycle(
 
 def periodic_runs(
     pairs: Sequence[GearPair],
-    model: Model,
-    solver: Solver,
-    steady: SteadyState,
-    cycles: int,
+    spec: RunSpec,
     initial: Sequence[tuple[float, float]],
     jacobians: np.ndarray,
     *,
-    divergence: float | None = None,
-    event_tol: float = 1e-12,
     tol: float = 1e-9,
     max_iter: int = 12,
     min_settle: float = 20.0,
@@ -84,8 +79,8 @@ def periodic_runs(
     """
     pairs = list(pairs)
     n = len(pairs)
-    batch = pack(pairs, model, solver, None, Record(samples_per_cycle=0), 1, initial,
-                 divergence, event_tol)  # fmt: skip
+    solver = spec.solver
+    batch = pack(pairs, spec.with_control(None, Record(samples_per_cycle=0), 1), initial)
     dref = batch.P[:, K.P_DREF]
     vref = batch.P[:, K.P_VREF] * dref
     scale = np.column_stack([dref, vref])
@@ -130,9 +125,7 @@ def periodic_runs(
         with np.errstate(all="ignore"):
             rho = np.max(np.abs(np.linalg.eigvals(np.where(fine[:, None, None], jac, 0.0))), 1)
         accepted[idx] = fine & (rho < 1.0 - 1e-9)
-    record = Record(samples_per_cycle=0)
-    final = with_control(batch, steady, record, cycles)
+    final = with_control(batch, spec)
     final.X0[:, :2] = np.where(accepted[:, None], x, batch.X0[:, :2])
-    trajs = execute(final, pairs, model, solver, steady, record, cycles, divergence, event_tol,
-                    None)  # fmt: skip
+    trajs = execute(final, pairs, spec, None)
     return trajs, accepted

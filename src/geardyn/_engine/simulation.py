@@ -164,10 +164,10 @@ def simulate_many(
     _check_memory(len(pairs), cycles, record)
 
     from .run import run
+    from .spec import RunSpec
 
-    return run(
-        pairs, mdl, solver, steady_state, record, cycles, init, divergence, event_tol, threads
-    )
+    spec = RunSpec(mdl, solver, steady_state, record, cycles, divergence, event_tol)
+    return run(pairs, spec, init, threads)
 
 
 #: doubles per recorded sample (delta, delta_dot, rigid-body velocity and extra, mu_1, mu_2)
