@@ -124,12 +124,30 @@ def checked_keywords(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def check_keys(field: str, given: Mapping[str, Any], allowed, what: str) -> None:
-    """Raise :class:`ParameterError` for the first key of ``given`` not in ``allowed``;
-    ``field`` may hold ``{key}`` (e.g. ``"settings.nltv.{key}"``)."""
+def check_keys(
+    field: str, given: Mapping[str, Any], allowed, what: str, *, error: type = ParameterError
+) -> None:
+    """Raise ``error`` (a :class:`ParameterError`) for the first key of ``given`` not in
+    ``allowed``; ``field`` may hold ``{key}`` (e.g. ``"settings.nltv.{key}"``)."""
     for key, value in given.items():
         if key not in allowed:
-            raise ParameterError(field.format(key=key), value, f"{what}: {sorted(allowed)}")
+            raise error(field.format(key=key), value, f"{what}: {sorted(allowed)}")
+
+
+def from_table(d: Mapping[str, Any], tag: str, registry: Mapping[str, type], where: str,
+               keys: Callable[[type], Any]) -> Any:  # fmt: skip
+    """An object from a TOML table ``{tag: name, **parameters}``: ``registry[name]`` built
+    with the parameters, each checked against ``keys(cls)``; a :class:`ConfigError` names
+    the bad key (``where.key``) otherwise."""
+    d = dict(d)
+    name = d.pop(tag, None)
+    if name not in registry:
+        raise ConfigError(f"{where}.{tag}", name, f"one of {list(registry)}")
+    cls = registry[name]
+    check_keys(
+        f"{where}.{{key}}", d, list(keys(cls)), f"a key of {tag} {name!r}", error=ConfigError
+    )
+    return cls(**d)
 
 
 def from_registry(spec: Any, registry: Mapping[str, type], base: type, field: str) -> Any:

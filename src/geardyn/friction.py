@@ -302,15 +302,9 @@ LAWS: dict[str, type[FrictionLaw]] = {
 
 def from_dict(d: dict[str, Any], *, where: str = "friction") -> FrictionLaw:
     """Build a law from ``{"law": name, **parameters}`` (as written by ``to_dict``)."""
-    from .errors import ConfigError
+    from .errors import from_table
 
-    d = dict(d)
-    name = d.pop("law", None)
-    if name not in LAWS:
-        raise ConfigError(f"{where}.law", name, f"one of {list(LAWS)}")
-    cls = LAWS[name]
-    allowed = [f for f in cls.__dataclass_fields__ if not f.startswith("_")]  # type: ignore[attr-defined]
-    for key in d:
-        if key not in allowed:
-            raise ConfigError(f"{where}.{key}", d[key], f"a key of law {name!r}: {allowed}")
-    return cls(**d)
+    def keys(cls):
+        return [f for f in cls.__dataclass_fields__ if not f.startswith("_")]
+
+    return from_table(d, "law", LAWS, where, keys)

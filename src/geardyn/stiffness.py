@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._model import series as _series
-from .errors import ConfigError, ParameterError, check_real
+from .errors import ParameterError, check_real, from_table
 
 __all__ = ["StiffnessModel", "Rectangular", "FourierSeries", "Sampled", "from_dict", "MODELS"]
 
@@ -266,14 +266,4 @@ MODELS: dict[str, type[StiffnessModel]] = {
 
 def from_dict(d: dict[str, Any], *, where: str = "stiffness") -> StiffnessModel:
     """Build a model from ``{"model": name, **parameters}`` (as written by ``to_dict``)."""
-    d = dict(d)
-    name = d.pop("model", None)
-    if name not in MODELS:
-        raise ConfigError(f"{where}.model", name, f"one of {list(MODELS)}")
-    cls = MODELS[name]
-    for key in d:
-        if key not in cls.keys:
-            raise ConfigError(
-                f"{where}.{key}", d[key], f"a key of model {name!r}: {list(cls.keys)}"
-            )
-    return cls(**d)
+    return from_table(d, "model", MODELS, where, lambda cls: cls.keys)
