@@ -36,6 +36,10 @@ FROZEN = {
         "STEP_BUDGET": 2,
         "EVENT_STORM": 3,
         "NON_FINITE": 4,
+        "SINGULAR": 5,
+        "EXCEPTION": 6,
+        "INVALID_PAIR": 7,
+        "UNSPECIFIED": 8,
     },
     codes.FloquetKind: {
         "STABLE": 0,

@@ -284,7 +284,11 @@ def test_unstable_ltv_point_reports_diverged_without_overflow():
         assert tr.cycles < 500
         assert np.all(np.isfinite(tr.final_state))
         assert "diverged" in tr.message
-        assert np.isfinite(tr.peak_to_peak())
+        # no peak-to-peak for a diverged run (the guard would pass for one); the growth
+        # per cycle is that of the exact Floquet multiplier
+        assert np.isnan(tr.peak_to_peak()) and np.isnan(tr.peak_to_peak(2))
+        assert tr.growth_per_cycle() == pytest.approx(np.max(np.abs(ev)), rel=0.02)
+        assert "growth=" in repr(tr) and "p2p" not in repr(tr)
 
 
 def test_principal_parametric_zone_diverges():

@@ -312,6 +312,10 @@ def test_friction_stabilises_a_saddle_node_point_near_the_zone_edge():
     )
     assert ltv.status == "diverged"
     assert nltv.status == "ok" and nltv.peak_to_peak() < 50 * pair.normal_load / pair.mean_stiffness
+    # the LTV response has no finite peak-to-peak: L_delta is +inf, as in a sweep
+    assert np.isnan(ltv.peak_to_peak()) and gd.l_delta(ltv, nltv) == np.inf
+    with pytest.raises(gd.ParameterError, match=r"l_delta\(nltv\)\.status"):
+        gd.l_delta(nltv, ltv)
 
 
 def test_l_delta():

@@ -109,6 +109,22 @@ def test_to_dataset_round_trip(tmp_path):
     assert back.peak_to_peak(3) == tr.peak_to_peak(3)
 
 
+def test_a_failed_run_says_why_and_has_no_peak_to_peak(tmp_path):
+    """A run that exhausts its step budget is "failed" with FailureCode.STEP_BUDGET, its
+    peak-to-peak is NaN (not the extrema reached so far), and the code survives NetCDF."""
+    tr = gd.simulate(BASE, cycles=3, solver=DoPri5(max_steps=10))
+    assert tr.status == "failed" and tr.failure == gd.codes.FailureCode.STEP_BUDGET
+    assert np.isnan(tr.peak_to_peak()) and np.isfinite(tr.cycle_max).all()
+    assert "failure='step_budget'" in repr(tr)
+    path = tmp_path / "failed.nc"
+    tr.to_dataset().to_netcdf(path, engine="scipy")
+    back = gd.Trajectory.from_dataset(xr.open_dataset(path, engine="scipy"))
+    assert back.failure == gd.codes.FailureCode.STEP_BUDGET
+    ok = gd.simulate(BASE, cycles=2)
+    assert ok.failure == gd.codes.FailureCode.NONE and np.isfinite(ok.peak_to_peak())
+    assert np.isfinite(ok.growth_per_cycle(cycles=1))
+
+
 def test_plot_functions_return_figures():
     """Plot functions take trajectories and return matplotlib figures (no display)."""
     pair = BASE.replace(damping_ratio=0.05)

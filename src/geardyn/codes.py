@@ -16,7 +16,7 @@ used for it in the API, TOML files, the command line and datasets (``Scheme.DOPR
 :class:`StepGrading`   grading of the RK4 steps in a segment of the mesh cycle
 :class:`FrictionMode`  friction mode of a tooth pair (kernel state, event log)
 :class:`StatusCode`    outcome of a run (:class:`geardyn.Status`), as kernels return it
-:class:`FailureCode`   detail of a ``FAILED`` run of the time-integration kernel
+:class:`FailureCode`   why a run or a sweep point ``FAILED`` (a sweep's ``reason`` variables)
 :class:`FloquetKind`   Floquet classification of the LTV model (:func:`geardyn.floquet`)
 =====================  ==================================================================
 
@@ -140,8 +140,15 @@ class StatusCode(Code):
 
 
 class FailureCode(Code):
-    """Why the time-integration kernel ended a run with ``StatusCode.FAILED``."""
+    """Why a run ended with ``StatusCode.FAILED`` (:attr:`geardyn.Trajectory.failure`), or
+    why a sweep point failed (the ``reason`` variables of :func:`geardyn.sweep`).
 
+    The time-integration kernel returns ``NONE`` to ``NON_FINITE``; the exact LTV analyses
+    give ``NON_FINITE`` and ``SINGULAR``; a sweep gives ``EXCEPTION`` and ``INVALID_PAIR``
+    itself, and ``UNSPECIFIED`` for a failed status that its analysis gave no reason for.
+    """
+
+    #: not failed
     NONE = 0
     #: the adaptive step fell below its floor
     STEP_UNDERFLOW = 1
@@ -149,8 +156,16 @@ class FailureCode(Code):
     STEP_BUDGET = 2
     #: too many friction events without completing a step (chattering)
     EVENT_STORM = 3
-    #: non-finite numbers
+    #: non-finite numbers (for the exact LTV analyses: a monodromy matrix not finite)
     NON_FINITE = 4
+    #: no unique periodic solution (``I - M`` singular: a Floquet multiplier at +1)
+    SINGULAR = 5
+    #: the analysis raised an exception for this point (the message of its block says which)
+    EXCEPTION = 6
+    #: the point's parameters do not make a valid gear pair (each axis value alone does)
+    INVALID_PAIR = 7
+    #: the analysis reported "failed" without a reason
+    UNSPECIFIED = 8
 
 
 class FloquetKind(Code):

@@ -177,6 +177,14 @@ def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int) ->
     return f"failed in cycle {ncyc + 1}: {detail}; " + status.hint
 
 
+def _failure(status: Status, code: int) -> FailureCode:
+    """Why a run failed (NONE unless it did; UNSPECIFIED for a code the kernel should not
+    give)."""
+    if status != Status.FAILED:
+        return FailureCode.NONE
+    return FailureCode(code) if code in _FAIL else FailureCode.UNSPECIFIED
+
+
 def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings) -> Trajectory:
     o = oi[k]
     status = Status.from_code(int(o[K.O_STATUS]))
@@ -219,6 +227,7 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         model=model,
         solver=solver,
         status=status,
+        failure=_failure(status, int(o[K.O_FAIL])),
         message=_message(status, o, batch, k, ncyc),
         cycles=ncyc,
         time=time,

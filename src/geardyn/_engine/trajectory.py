@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -15,6 +16,7 @@ from .. import datasets
 from .._model.mesh import Contact, MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
+from ..codes import FailureCode
 from ..errors import ParameterError, check_int
 from ..models import MODELS, NLTV, RIGID_BODIES, Model
 from ..solvers import SOLVERS, Solver
@@ -40,6 +42,8 @@ class Trajectory:
         "ok", "diverged", "not_converged" or "failed".
     message : str
         What happened and, if not ok, what to try.
+    failure : FailureCode
+        Why a "failed" run failed (``FailureCode.NONE`` for any other status).
     cycles : int
         Mesh cycles completed.
     time : array
@@ -95,12 +99,19 @@ class Trajectory:
     samples_per_cycle: int
     final_state: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
     settings: dict[str, Any] = field(default_factory=dict)
+    failure: FailureCode = FailureCode.NONE
 
     def __repr__(self) -> str:
+        if self.status == Status.DIVERGED:
+            what = f"growth={self.growth_per_cycle():.4g} per cycle"
+        elif self.status == Status.FAILED:
+            what = f"failure={self.failure.label!r}"
+        else:
+            what = f"p2p={self.peak_to_peak():.4g} m"
         return (
             f"Trajectory(model={self.model.label!r}, solver={self.solver.name!r}, "
             f"status={str(self.status)!r}, cycles={self.cycles}, samples={self.time.size}, "
-            f"p2p={self.peak_to_peak():.4g} m)"
+            f"{what})"
         )
 
     # ---------------------------------------------------------------- scalars
@@ -113,10 +124,18 @@ class Trajectory:
         """Peak-to-peak delta over the last ``cycles`` complete mesh cycles, m.
 
         Computed from every integration step (refined by the step's cubic interpolant),
-        not from the recorded samples. If fewer cycles were completed (a run that stopped
-        early), all completed cycles are used -- check :attr:`status`.
+        not from the recorded samples. If fewer cycles were completed (a run stopped by
+        its steady-state test), all completed cycles are used.
+
+        A run that ended "diverged" or "failed" has no peak-to-peak: the value is NaN
+        (what the response reached by then is in :attr:`cycle_max` / :attr:`cycle_min`,
+        and how fast a diverged run grew in :meth:`growth_per_cycle`). A
+        "not_converged" run gives the peak-to-peak of its last cycles, which had not
+        settled yet -- check :attr:`status`.
         """
         n = check_int("peak_to_peak(cycles)", cycles, lo=1)
+        if self.status in (Status.DIVERGED, Status.FAILED):
+            return math.nan
         done = self.cycles
         if done == 0:
             hi, lo = self.cycle_max[:1], self.cycle_min[:1]
@@ -125,6 +144,32 @@ class Trajectory:
             hi = self.cycle_max[done - n : done]
             lo = self.cycle_min[done - n : done]
         return float(np.max(hi) - np.min(lo))
+
+    def growth_per_cycle(self, cycles: int = 4) -> float:
+        """Growth factor of the peak-to-peak delta per mesh cycle at the end of the run.
+
+        The geometric mean of the ratios of successive complete cycles' peak-to-peak
+        (``cycle_max - cycle_min``) over the last ``cycles`` ratios (fewer if fewer cycles
+        were completed): ``(p2p[c-1] / p2p[c-1-k]) ** (1/k)``. For a run that diverged
+        from a linear instability it approaches the largest |Floquet multiplier|
+        (the mean over several cycles evens out the alternation of a period-doubling
+        growth). Dimensionless; NaN if fewer than two cycles were completed.
+
+        Parameters
+        ----------
+        cycles : int
+            Number of successive-cycle ratios to average (>= 1, default 4).
+        """
+        k = check_int("growth_per_cycle(cycles)", cycles, lo=1)
+        done = min(self.cycles, self.cycle_max.size)
+        k = min(k, done - 1)
+        if k < 1:
+            return math.nan
+        p2p = self.cycle_max[:done] - self.cycle_min[:done]
+        first, last = float(p2p[done - 1 - k]), float(p2p[done - 1])
+        if not (first > 0 and np.isfinite(last)):
+            return math.nan
+        return float((last / first) ** (1.0 / k))
 
     # ----------------------------------------------------------- kinematics
     @cached_property
@@ -386,6 +431,7 @@ class Trajectory:
                 "solver": self.solver.name,
                 "solver_json": json.dumps(dataclasses.asdict(self.solver)),
                 "status": str(self.status),
+                "failure": self.failure.label,
                 "message": self.message,
                 "cycles": self.cycles,
                 "n_events": self.n_events,
@@ -424,6 +470,7 @@ class Trajectory:
             model=model,
             solver=solver,
             status=Status(a["status"]),
+            failure=_lookup("attrs['failure']", a.get("failure", "none"), _FAILURES),
             message=str(a["message"]),
             cycles=int(a["cycles"]),
             time=ds["time"].values,
@@ -467,6 +514,9 @@ def _model_from_dict(d: dict[str, Any]) -> Model:
     return NLTV(rigid_body=rb(**d))
 
 
+_FAILURES = {c.label: c for c in FailureCode}
+
+
 def _lookup(field: str, name: Any, registry: dict[str, Any]) -> Any:
     """``registry[name]``; a ParameterError naming the allowed names otherwise."""
     if not isinstance(name, str) or name not in registry:
@@ -486,17 +536,34 @@ def l_delta(ltv: Trajectory | float, nltv: Trajectory | float, *, cycles: int = 
         peak-to-peak values in m (> 0).
     cycles : int
         Final cycles over which the peak-to-peak values are taken.
+
+    Returns
+    -------
+    float
+        dB. ``+inf`` if the LTV run diverged while the NLTV run is bounded (the LTV
+        response has no finite peak-to-peak), as the sweep variable ``L_delta``.
+
+    Raises
+    ------
+    ParameterError
+        If a value is not positive, or a run has no peak-to-peak (the NLTV run diverged,
+        or a run failed).
     """
 
     def p2p(x: Trajectory | float, name: str) -> float:
         if isinstance(x, Trajectory):
-            return x.peak_to_peak(cycles)
+            if x.status == Status.FAILED or (x.status == Status.DIVERGED and name == "nltv"):
+                raise ParameterError(f"l_delta({name}).status", str(x.status),
+                                     "a run with a peak-to-peak", x.message)  # fmt: skip
+            return math.inf if x.status == Status.DIVERGED else x.peak_to_peak(cycles)
         from ..errors import check_real
 
         return check_real(f"l_delta({name})", x, lo=0.0, lo_open=True)
 
     a = p2p(ltv, "ltv")
     b = p2p(nltv, "nltv")
+    if a == math.inf:
+        return math.inf
     if not (a > 0 and b > 0):
         raise ParameterError("l_delta", (a, b), "two positive peak-to-peak values")
     return float(20.0 * np.log10(a / b))
