@@ -44,3 +44,16 @@ class Fragile(Mesh):
         res = super().compute(pairs)
         res["status_fragile"] = ["ok"] * len(pairs)
         return res
+
+
+@dataclass(frozen=True)
+class BrittleMesh(Mesh):
+    """The Mesh analysis (no status variable of its own), raising above a speed."""
+
+    name: ClassVar[str] = "brittle"
+    max_rpm: float = 5000.0
+
+    def compute(self, pairs):
+        if any(p.speed_rpm > self.max_rpm for p in pairs):
+            raise ArithmeticError("no mesh")
+        return super().compute(pairs)

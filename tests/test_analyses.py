@@ -152,15 +152,21 @@ def test_settings_record_the_solver_by_name():
 
 
 def test_l_delta_is_derived_only_with_both_models():
-    """L_delta = 20 log10(p2p_ltv / p2p_nltv) where NLTV is 'ok' and LTV 'ok' or 'diverged'."""
+    """L_delta = 20 log10(p2p_ltv / p2p_nltv) where both runs are 'ok'; +inf where the LTV
+    run diverged and the NLTV run is 'ok' (whatever p2p_ltv holds: it is NaN there);
+    NaN where the NLTV run is not 'ok' or the LTV run failed or did not converge."""
     assert analyses.derived_for(["p2p_ltv", "status_ltv"]) == []
     (ld,) = analyses.derived_for(["p2p_ltv", "p2p_nltv", "status_ltv", "status_nltv"])
     vals = {
-        "p2p_ltv": np.array([10.0, 10.0, 10.0, 10.0]),
-        "p2p_nltv": np.array([1.0, 1.0, 1.0, 1.0]),
-        "status_ltv": np.array(["ok", "diverged", "failed", "ok"], dtype=object),
-        "status_nltv": np.array(["ok", "ok", "ok", "not_converged"], dtype=object),
+        "p2p_ltv": np.array([10.0, np.nan, np.nan, 10.0, 10.0, np.nan]),
+        "p2p_nltv": np.array([1.0, 1.0, 1.0, 1.0, 1.0, np.nan]),
+        "status_ltv": np.array(
+            ["ok", "diverged", "failed", "ok", "not_converged", "diverged"], dtype=object
+        ),
+        "status_nltv": np.array(
+            ["ok", "ok", "ok", "not_converged", "ok", "diverged"], dtype=object
+        ),
     }
     got = ld.derive(vals)["L_delta"]
-    np.testing.assert_array_equal(got[:2], [20.0, 20.0])
+    np.testing.assert_array_equal(got[:2], [20.0, np.inf])
     assert np.isnan(got[2:]).all()

@@ -16,7 +16,7 @@ import geardyn
 from geardyn._sweep.run import open_sweep, sweep
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _sweep_helpers import Fragile, SlowMesh  # noqa: E402
+from _sweep_helpers import BrittleMesh, Fragile, SlowMesh  # noqa: E402
 
 AXES = {"contact_ratio": np.linspace(1.1, 1.9, 7), "speed_rpm": np.array([500.0, 2e3, 8e3])}
 
@@ -236,7 +236,76 @@ def test_failed_points_record_their_block_message(baseline, tmp_path, use_store)
     assert (ds.status_fragile.where(fast, "x") != "ok").all()
     assert (ds.status.where(fast, "failed") == "failed").all()
     assert (ds.status.where(~fast, "ok") == "ok").all()
+    # the reason says the analysis raised, for the analysis and for the point
+    for name in ("reason_fragile", "reason"):
+        assert (ds[name].where(fast, "exception") == "exception").all()
+        assert (ds[name].where(~fast, "none") == "none").all()
+        assert ds[name].attrs["categories"].split() == list(geardyn.codes.FailureCode.labels())
+    assert ds.natural_frequency_hz.where(fast).isnull().all()
+    assert ds.natural_frequency_hz.attrs["ancillary_variables"] == "status_fragile reason_fragile"
     failures = __import__("json").loads(ds.attrs["block_failures"])
     # blocks of 3 points span the speed axis: every block row holds one 8000 rpm point
     assert len(failures) == 7
     assert all(m == "fragile: FloatingPointError: breakdown" for m in failures.values())
+
+
+def test_an_analysis_without_a_status_that_raises_fails_its_points(baseline):
+    """A point whose analysis has no status variable but raises is "failed" too (reason
+    "exception"), never "ok" with NaN values."""
+    ds = sweep(baseline, [BrittleMesh(max_rpm=5000.0), "floquet"], chunk_size=3,
+               progress=False, **AXES)  # fmt: skip
+    fast = ds.speed_rpm > 5000.0
+    assert (ds.status.where(fast, "failed") == "failed").all()
+    assert (ds.reason.where(fast, "exception") == "exception").all()
+    assert (ds.status.where(~fast, "ok") == "ok").all()
+    assert (ds.status_floquet == "ok").all() and (ds.reason_floquet == "none").all()
+
+
+def test_a_failing_run_records_its_reason_code_and_message(baseline, tmp_path):
+    """An LTV run that exhausts its step budget: status "failed", reason "step_budget",
+    NaN results, and the kernel's message in block_failures (in a store, reopened)."""
+    store = tmp_path / "budget.zarr"
+    ltv = geardyn.analyses.LTV(cycles=5, solver=geardyn.solvers.DoPri5(max_steps=10))
+    sweep(baseline, [ltv], store=store, progress=False, speed_rpm=[1000.0, 2000.0])
+    ds = open_sweep(store)
+    assert (ds.status_ltv == "failed").all() and (ds.status == "failed").all()
+    assert (ds.reason_ltv == "step_budget").all() and (ds.reason == "step_budget").all()
+    assert ds.p2p_ltv.isnull().all()
+    (msg,) = __import__("json").loads(ds.attrs["block_failures"]).values()
+    assert msg.startswith("ltv: failed in cycle 1: the step budget")
+
+
+def test_a_diverged_point_has_no_results_in_a_store(baseline, tmp_path):
+    """Inside the period-doubling zone near 2 f_n / 3 (Floquet-unstable) the LTV run
+    diverges: in the store its p2p_ltv is NaN (not the divergence guard's value), its
+    status "diverged", its reason "none"; the stable point keeps its number."""
+    store = tmp_path / "div.zarr"
+    axes = {"contact_ratio": [1.1], "speed_rpm": [3000.0, 8150.0]}
+    sweep(baseline, ["floquet", geardyn.analyses.LTV(cycles=300)], store=store,
+          progress=False, **axes)  # fmt: skip
+    ds = open_sweep(store).isel(contact_ratio=0)
+    assert float(ds.spectral_radius[1]) > 1.0
+    assert ds.status_ltv.values.tolist() == ["ok", "diverged"]
+    assert ds.status.values.tolist() == ["ok", "diverged"]
+    assert ds.reason_ltv.values.tolist() == ["none", "none"]
+    assert np.isfinite(ds.p2p_ltv[0]) and np.isnan(ds.p2p_ltv[1])
+    assert 0 < float(ds.cycles_ltv[1]) < 300  # the cycles until it diverged are kept
+
+
+def test_settings_that_cannot_work_fail_at_sweep_start(baseline, tmp_path, monkeypatch):
+    """NLTV cycles = 1e9 (per-cycle extrema of 16 GB per point, as simulate refuses):
+    a ParameterError naming the field when sweep() starts, before any block runs and
+    before a store is created -- not a "failed" point after point."""
+    from geardyn._sweep import run as sweep_run
+
+    def no_block(*args, **kwargs):
+        raise AssertionError("a block was computed")
+
+    monkeypatch.setattr(sweep_run, "compute_block", no_block)
+    store = tmp_path / "never.zarr"
+    with pytest.raises(geardyn.ParameterError, match=r"NLTV\.cycles = 1000000000.*memory"):
+        sweep(baseline, [geardyn.analyses.NLTV(cycles=1e9)], store=store, progress=False,
+              speed_rpm=[1000.0, 2000.0, 3000.0])  # fmt: skip
+    assert not store.exists()
+    with pytest.raises(geardyn.ParameterError, match=r"^cycles = 1000000000.*memory"):
+        geardyn.simulate(baseline, cycles=10**9)

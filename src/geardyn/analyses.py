@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._model.pair import GearPair
-from .codes import FloquetKind, ModelCode
+from .codes import FailureCode, FloquetKind, ModelCode
 from .errors import ParameterError, check_int, check_keys
 from .models import Model, Project, RigidBody, make_model, make_rigid_body
 from .solvers import DoPri5, Record, Solver, SteadyState, build_options, make_solver, options_dict
@@ -46,6 +46,8 @@ __all__ = [
 
 #: Floquet kinds, in the order of their codes (:class:`geardyn.codes.FloquetKind`)
 KINDS = FloquetKind.labels()
+#: reasons of a failed point, in the order of their codes (:class:`geardyn.codes.FailureCode`)
+REASONS = FailureCode.labels()
 
 
 @dataclass(frozen=True)
@@ -83,9 +85,12 @@ class Analysis(abc.ABC):
     Contract: :meth:`compute` takes a sequence of pairs and returns, for every name
     of :meth:`variables`, an array of shape ``(len(pairs),) + extra`` (status and code
     variables as arrays of strings). It must not raise for a numerically failing
-    point: report that point's status instead (optionally with a per-point message under
-    the key :data:`MESSAGE`, which a sweep records for failed points). Results must not
-    depend on how the pairs are batched.
+    point: report that point's status instead, with NaN results where the point has
+    none (optionally with a per-point message under the key :data:`MESSAGE`, which a
+    sweep records for failed points, and a per-point reason under :data:`REASON`, a label
+    of :class:`geardyn.codes.FailureCode`). Results must not depend on how the pairs are
+    batched. Settings that cannot work at all (a cycle budget whose results do not fit
+    in memory) are refused by :meth:`check` before any point is computed.
     """
 
     name: ClassVar[str]
@@ -97,6 +102,27 @@ class Analysis(abc.ABC):
     @abc.abstractmethod
     def compute(self, pairs: Sequence[GearPair]) -> dict[str, np.ndarray]:
         """Evaluate the analysis for every pair of a batch."""
+
+    def check(self, pair: GearPair, points: int) -> None:
+        """Refuse settings that cannot work, before a sweep computes anything.
+
+        :func:`geardyn.sweep` calls it once, with the base pair and the largest number
+        of points it will pass to :meth:`compute` at once (a block). The default
+        accepts everything.
+
+        Parameters
+        ----------
+        pair : GearPair
+            The sweep's base pair.
+        points : int
+            Pairs per call of :meth:`compute` (>= 1).
+
+        Raises
+        ------
+        ParameterError
+            Naming the setting and its allowed range.
+        """
+        return None
 
     def settings(self) -> dict[str, Any]:
         """Settings for provenance (the dataclass fields by default)."""
@@ -166,7 +192,12 @@ class Floquet(Analysis):
         kind = np.asarray(b.kind).astype(object)
         failed = kind == FloquetKind.FAILED.label
         status = np.where(failed, Status.FAILED.value, Status.OK.value).astype(object)
-        return {"spectral_radius": b.spectral_radius, "kind": kind, "status_floquet": status}
+        return {
+            "spectral_radius": np.where(failed, np.nan, b.spectral_radius),
+            "kind": kind,
+            "status_floquet": status,
+            REASON: np.where(failed, FailureCode.NON_FINITE.label, FailureCode.NONE.label),
+        }
 
 
 @dataclass(frozen=True)
@@ -200,10 +231,16 @@ class Harmonics(Analysis):
         from ._ltv.floquet import periodic_many
 
         b = periodic_many(list(pairs), harmonics=self.harmonics)
+        status = np.asarray(b.status).astype(object)
+        failed = status == Status.FAILED.value
+        # a failed periodic solution: a monodromy matrix not finite, else I - M singular
+        why = np.where(b.kind_code == FloquetKind.FAILED, FailureCode.NON_FINITE.label,
+                       FailureCode.SINGULAR.label)  # fmt: skip
         return {
             "amplitude": b.amplitudes,
             "p2p_exact": b.peak_to_peak,
-            "status_harmonics": np.asarray(b.status).astype(object),
+            "status_harmonics": status,
+            REASON: np.where(failed, why, FailureCode.NONE.label),
         }
 
 
@@ -276,6 +313,22 @@ class _TimeIntegration(Analysis):
     def _suffix(self) -> str:
         return self.name
 
+    def check(self, pair: GearPair, points: int) -> None:
+        """The up-front checks of :func:`geardyn.simulate_many` for a batch of ``points``
+        pairs with these settings: the per-cycle extrema of ``cycles`` cycles must fit in
+        memory (16 bytes per cycle and point)."""
+        from ._engine.simulation import _check_memory
+
+        n = type(self).__name__
+        try:
+            _check_memory(points, self.cycles, Record(samples_per_cycle=0))
+        except ParameterError as exc:
+            raise ParameterError(
+                f"{n}.cycles", self.cycles, exc.allowed,
+                f"{points} points per sweep block, 16 bytes per cycle and point: "
+                "lower the cycles or the sweep's chunk_size",
+            ) from None  # fmt: skip
+
     def variables(self):
         sfx = self._suffix()
         return {
@@ -316,12 +369,14 @@ class _TimeIntegration(Analysis):
                                   record=Record(samples_per_cycle=0))  # fmt: skip
         sfx = self._suffix()
         return {
+            # NaN for a diverged or failed run (Trajectory.peak_to_peak)
             f"p2p_{sfx}": np.array([t.peak_to_peak(cycles=self.p2p_cycles) for t in trajs]),
             f"cycles_{sfx}": np.array([float(t.cycles) for t in trajs]),
             f"status_{sfx}": np.array([str(t.status) for t in trajs], dtype=object),
             MESSAGE: np.array(
                 [t.message if t.status == "failed" else "" for t in trajs], dtype=object
             ),  # fmt: skip
+            REASON: np.array([t.failure.label for t in trajs], dtype=object),
         }
 
 
@@ -364,8 +419,11 @@ def _periodic_starts(pairs: tuple[GearPair, ...]) -> tuple[tuple[float, float], 
 class LTV(_TimeIntegration):
     """LTV peak-to-peak by time integration: ``p2p_ltv`` (m), ``cycles_ltv``, ``status_ltv``.
 
-    A point that grows without bound stops with status "diverged"; its ``p2p_ltv`` is
-    the peak-to-peak reached by then (large, not a steady value).
+    A point that grows without bound stops at the divergence guard with status
+    "diverged": its ``p2p_ltv`` is NaN (there is no peak-to-peak of an unbounded
+    response) and ``cycles_ltv`` the cycles completed until then. A "failed" point has
+    NaN too; its sweep variable ``reason_ltv`` says why. A "not_converged" point keeps
+    the peak-to-peak of its last cycles (bounded, but not settled).
     """
 
     name: ClassVar[str] = "ltv"
@@ -375,7 +433,7 @@ class LTV(_TimeIntegration):
 @dataclass(frozen=True)
 class NLTV(_TimeIntegration):
     """NLTV peak-to-peak by time integration: ``p2p_nltv`` (m), ``cycles_nltv``,
-    ``status_nltv``.
+    ``status_nltv``; NaN peak-to-peak where the run diverged or failed, as :class:`LTV`.
 
     ``rigid_body``: a :class:`geardyn.models.RigidBody` or its name, as in
     :func:`geardyn.simulate` (default ``Project()``).
@@ -422,8 +480,18 @@ class Derived(abc.ABC):
 
 class LDelta(Derived):
     """``L_delta = 20 log10(p2p_ltv / p2p_nltv)`` (dB): how much the NLTV model lowers the
-    response. Defined where the NLTV run ended "ok" and the LTV run ended "ok" or
-    "diverged" (then the value is a lower bound); NaN elsewhere."""
+    response.
+
+    * finite where both runs ended "ok";
+    * ``+inf`` where the LTV run diverged and the NLTV run ended "ok": the LTV response
+      is unbounded (it grew past the divergence guard), the NLTV one bounded, so the
+      ratio of their peak-to-peak values is infinite -- the friction non-linearity
+      keeps a point bounded that the LTV model says is unstable. (Earlier versions
+      gave the ratio at the divergence guard here, a number set by the guard, not by
+      the pair.) Plots show these points as a category of their own;
+    * NaN elsewhere: the NLTV run did not end "ok" (no steady NLTV peak-to-peak), or
+      the LTV run failed or did not converge; the statuses say which.
+    """
 
     requires = ("p2p_ltv", "p2p_nltv", "status_ltv", "status_nltv")
 
@@ -431,16 +499,19 @@ class LDelta(Derived):
         return {
             "L_delta": Variable(
                 units="dB",
-                description="20 log10(p2p_ltv / p2p_nltv); NaN where the NLTV run did not "
-                "end 'ok' or the LTV run failed",
+                description="20 log10(p2p_ltv / p2p_nltv); +inf where the LTV run diverged "
+                "and the NLTV run ended 'ok'; NaN where the NLTV run did not end 'ok' or the "
+                "LTV run failed or did not converge",
             )
         }
 
     def derive(self, values):
-        ok = (values["status_nltv"] == "ok") & np.isin(values["status_ltv"], ("ok", "diverged"))
+        nltv_ok = values["status_nltv"] == "ok"
+        ok = nltv_ok & (values["status_ltv"] == "ok")
+        unbounded = nltv_ok & (values["status_ltv"] == "diverged")
         with np.errstate(divide="ignore", invalid="ignore"):
             ld = 20.0 * np.log10(values["p2p_ltv"] / values["p2p_nltv"])
-        return {"L_delta": np.where(ok, ld, np.nan)}
+        return {"L_delta": np.where(ok, ld, np.where(unbounded, np.inf, np.nan))}
 
 
 #: the derived variables a sweep adds where their inputs are present
@@ -449,6 +520,10 @@ DERIVED: tuple[Derived, ...] = (LDelta(),)
 #: optional key of :meth:`Analysis.compute`'s result: a per-point message ("" for none),
 #: recorded by a sweep for failed points
 MESSAGE = "_message"
+#: optional key of :meth:`Analysis.compute`'s result: per point, why it failed (a label of
+#: :class:`geardyn.codes.FailureCode`, ``"none"`` if it did not), stored by a sweep as
+#: ``reason_<analysis>``
+REASON = "_reason"
 
 
 def derived_for(names) -> list[Derived]:

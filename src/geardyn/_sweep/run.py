@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 from .. import analyses as _analyses
 from .. import datasets
 from .._model.pair import GearPair
+from ..codes import FailureCode
 from ..errors import ParameterError, check_int, check_memory, check_real
 from ..status import Status
 from . import store as _store
@@ -111,9 +112,21 @@ def sweep(
     xarray.Dataset
         One dimension per axis (with units), the analyses' variables, a ``status`` per
         point (the worst of the analyses' statuses) and provenance attributes
-        (geardyn version, the pair, the analyses' settings). With a store, the attribute
-        ``blocks_repaired`` counts the finished blocks this call found damaged and
-        computed again (a :class:`RuntimeWarning` says so too).
+        (geardyn version, the pair, the analyses' settings). Next to each status
+        variable ``status_<x>`` a categorical ``reason_<x>`` (and ``reason`` next to
+        ``status``) says why a "failed" point failed (:class:`geardyn.codes.FailureCode`
+        labels, ``"none"`` elsewhere); the attribute ``block_failures`` holds the first
+        failure message of each block. Results of "diverged" and "failed" points are
+        NaN. With a store, the attribute ``blocks_repaired`` counts the finished blocks
+        this call found damaged and computed again (a :class:`RuntimeWarning` says so
+        too).
+
+    Raises
+    ------
+    ParameterError
+        Before any work, for a bad axis, option or store, and for analysis settings
+        that cannot work (:meth:`geardyn.analyses.Analysis.check`, e.g. an LTV/NLTV
+        cycle budget whose results cannot fit in memory, as :func:`geardyn.simulate`).
     """
     all_axes = dict(axes or {})
     for k, v in axis_values.items():
@@ -136,6 +149,9 @@ def sweep(
     _check_size(all_axes, objs)  # before the axes' values are validated one by one
     grid = Grid(pair, all_axes)
     layout = _Layout(grid, objs, chunk_size)
+    points = math.prod(layout.chunks)  # the largest batch an analysis is given
+    for a in objs:
+        a.check(grid.base, points)
     _check_scheduler(scheduler)
     if store is not None:
         return _run_store(layout, store, scheduler, progress, bool(overwrite),
@@ -149,10 +165,11 @@ def sweep(
 
 def _check_size(axes: Mapping[str, ArrayLike], objs: list[_analyses.Analysis]) -> None:
     """Refuse a grid whose dataset (held in memory when returned) cannot fit in memory."""
-    per_point = 1 + 8 * len(_analyses.DERIVED)  # the status and derived variables
+    per_point = 2 + 8 * len(_analyses.DERIVED)  # status, reason and derived variables
     for a in objs:
         for v in a.variables().values():
             size = 1 if v.dtype in ("status", "code") else 8
+            size += 1 if v.dtype == "status" else 0  # its reason variable
             per_point += size * math.prod(len(x) for _, x in v.extra_dims)
     shape = {k: int(np.size(v)) for k, v in axes.items()}
     check_memory("sweep axes", shape, float(per_point) * math.prod(shape.values()),
@@ -264,24 +281,59 @@ def _read_done(done_arr: Any) -> tuple[np.ndarray, dict[tuple[int, ...], str]]:
 # ---------------------------------------------------------------------------
 
 
+def reason_name(status_name: str) -> str:
+    """The reason variable that goes with a status variable: ``status_ltv`` ->
+    ``reason_ltv``, ``status`` -> ``reason``, any other name ``x`` -> ``reason_x``."""
+    if status_name == "status" or status_name.startswith("status_"):
+        return "reason" + status_name[len("status") :]
+    return f"reason_{status_name}"
+
+
+def _reason_variable(status_name: str) -> _analyses.Variable:
+    return _analyses.Variable(
+        dtype="code",
+        categories=_analyses.REASONS,
+        description=f"why the point's {status_name} is 'failed' (geardyn.codes.FailureCode; "
+        "'none' unless failed; the first message of its block is in block_failures)",
+    )
+
+
 class _Layout:
     def __init__(self, grid: Grid, objs: list[_analyses.Analysis], chunk_size: int) -> None:
         self.grid = grid
         self.analyses = objs
         self.variables: dict[str, _analyses.Variable] = {}
+        #: per variable, the status and reason variables that say why a value is missing
+        #: (the CF attribute ``ancillary_variables``)
+        self.ancillary: dict[str, list[str]] = {}
+        reserved = {"status", "reason"}
         for a in objs:
-            for name, var in a.variables().items():
-                if name in self.variables or name in grid.dims or name == "status":
+            own = a.variables()
+            flags = []
+            for name in [n for n, v in own.items() if v.dtype == "status"]:
+                flags += [name, reason_name(name)]
+            added = {**own, **{reason_name(n): _reason_variable(n)
+                               for n, v in own.items() if v.dtype == "status"}}  # fmt: skip
+            for name, var in added.items():
+                if name in self.variables or name in grid.dims or name in reserved:
                     raise ParameterError(
                         "sweep(analyses)", a.name, f"unique variable names ({name!r})"
                     )
                 self.variables[name] = var
+                if var.dtype == "float64" and flags:
+                    self.ancillary[name] = flags
+                elif var.dtype == "status":
+                    self.ancillary[name] = [reason_name(name)]
         self.derived = _analyses.derived_for(self.variables)
         for d in self.derived:
-            self.variables.update(d.variables())
+            for name, var in d.variables().items():
+                self.variables[name] = var
+                self.ancillary[name] = ["status", "reason"]
         self.variables["status"] = _analyses.Variable(
             dtype="status", description="worst status of the analyses at this point"
         )
+        self.variables["reason"] = _reason_variable("status")
+        self.ancillary["status"] = ["reason"]
         self.chunks = _chunk_shape(grid.shape, chunk_size)
         self.nblocks = tuple(math.ceil(n / c) for n, c in zip(grid.shape, self.chunks, strict=True))
 
@@ -340,6 +392,8 @@ class _Layout:
             for d, v in var.extra_dims:
                 coords[d] = (d, np.asarray(v), {"units": "1", "long_name": d.replace("_", " ")})
             attrs = {"units": var.units, "long_name": var.description}
+            if name in self.ancillary:
+                attrs["ancillary_variables"] = " ".join(self.ancillary[name])
             if var.dtype in ("status", "code"):
                 attrs.update(datasets.code_attrs(self.categories(var)))
                 fill, dtype = _NOT_COMPUTED, np.int8
@@ -428,34 +482,74 @@ def _compute_block(
             build_error.append(str(exc))
     valid = [i for i, p in enumerate(pairs) if p is not None]
     out: dict[str, Any] = {}
-    statuses = []
+    statuses: list[tuple[np.ndarray, np.ndarray]] = []  # (status, reason) per status
     messages = list(build_error)
     for a in objs:
         res = _guarded(a, [pairs[i] for i in valid]) if valid else {}
         messages += [f"{a.name}: {m}" for m in res.get(_analyses.MESSAGE, ()) if m]
-        for name, var in a.variables().items():
+        reason = np.full(n, _INVALID_PAIR, dtype=object)
+        if valid:
+            given = res.get(_analyses.REASON)
+            reason[valid] = _NONE if given is None else np.asarray(given, dtype=object)
+        own = a.variables()
+        for name, var in own.items():
             extra = tuple(len(v) for _, v in var.extra_dims)
-            if var.dtype in ("status", "code"):
-                full = np.full(
-                    (n,) + extra, "failed" if var.dtype == "status" else "", dtype=object
-                )
+            if var.dtype == "status":
+                full = np.full((n,) + extra, "failed", dtype=object)
+            elif var.dtype == "code":
+                full = np.full((n,) + extra, _failed_code(var), dtype=object)
             else:
                 full = np.full((n,) + extra, np.nan)
             if valid:
                 full[valid] = np.asarray(res[name])
             out[name] = full.reshape(shape + extra)
             if var.dtype == "status":
-                statuses.append(out[name])
+                st = out[name].ravel()
+                why = _reasons(st, reason)
+                out[reason_name(name)] = why.reshape(shape)
+                statuses.append((st, why))
+        if not any(v.dtype == "status" for v in own.values()):
+            # no status of its own: a point it raised for (or could not be built) fails
+            bad = reason != _NONE
+            statuses.append((np.where(bad, "failed", "ok").astype(object), reason))
     for d in _analyses.derived_for(out):
         out.update(d.derive(out))
     names = list(_STATUS_RANK)  # ordered from best to worst
     rank = np.zeros(n, dtype=np.int64)
-    for st in statuses:
-        rank = np.maximum(rank, [_STATUS_RANK.get(v, len(names) - 1) for v in st.ravel()])
-    rank[[i for i in range(n) if pairs[i] is None]] = _STATUS_RANK["failed"]
-    out["status"] = np.asarray(names, dtype=object)[rank].reshape(shape)
+    for st, _ in statuses:
+        rank = np.maximum(rank, [_STATUS_RANK.get(v, len(names) - 1) for v in st])
+    invalid = [i for i in range(n) if pairs[i] is None]
+    rank[invalid] = _STATUS_RANK["failed"]
+    status = np.asarray(names, dtype=object)[rank]
+    point_reason = np.full(n, _NONE, dtype=object)
+    for st, why in reversed(statuses):  # the first analysis that failed gives the reason
+        point_reason = np.where(st == "failed", why, point_reason)
+    point_reason[invalid] = _INVALID_PAIR
+    point_reason[(status == "failed") & (point_reason == _NONE)] = _UNSPECIFIED
+    out["status"] = status.reshape(shape)
+    out["reason"] = point_reason.reshape(shape)
     out[_analyses.MESSAGE] = messages[0] if messages else ""
     return out
+
+
+_NONE = FailureCode.NONE.label
+_INVALID_PAIR = FailureCode.INVALID_PAIR.label
+_UNSPECIFIED = FailureCode.UNSPECIFIED.label
+
+
+def _reasons(status: np.ndarray, given: np.ndarray) -> np.ndarray:
+    """Per point: the reason given where the status is "failed" ("unspecified" if none,
+    or no label of FailureCode, was given), "none" elsewhere."""
+    failed = status == "failed"
+    known = np.isin(given.astype(str), _analyses.REASONS) & (given != _NONE)
+    why = np.where(known, given, _UNSPECIFIED)
+    return np.where(failed, why, _NONE).astype(object)
+
+
+def _failed_code(var: _analyses.Variable) -> str:
+    """The value of a categorical variable at a point that failed: its "failed" category,
+    else missing."""
+    return "failed" if "failed" in var.categories else ""
 
 
 def _guarded(a: _analyses.Analysis, pairs: list[GearPair]) -> dict[str, np.ndarray]:
@@ -467,21 +561,23 @@ def _guarded(a: _analyses.Analysis, pairs: list[GearPair]) -> dict[str, np.ndarr
         pass
     variables = a.variables()
     rows: dict[str, list] = {name: [] for name in variables}
-    messages = []
+    messages, reasons = [], []
     for p in pairs:
         try:
             one = a.compute([p])
             for name in variables:
                 rows[name].append(np.asarray(one[name])[0])
             messages.append(str(np.asarray(one.get(_analyses.MESSAGE, [""]))[0]))
+            reasons.append(str(np.asarray(one.get(_analyses.REASON, [_NONE]))[0]))
         except Exception as exc:  # noqa: BLE001 - the point's status says it failed
             messages.append(f"{type(exc).__name__}: {exc}")
+            reasons.append(FailureCode.EXCEPTION.label)
             for name, var in variables.items():
                 extra = tuple(len(v) for _, v in var.extra_dims)
                 if var.dtype == "status":
                     rows[name].append("failed")
                 elif var.dtype == "code":
-                    rows[name].append("failed" if "failed" in var.categories else "")
+                    rows[name].append(_failed_code(var))
                 else:
                     rows[name].append(np.full(extra, np.nan) if extra else np.nan)
     out = {
@@ -489,6 +585,7 @@ def _guarded(a: _analyses.Analysis, pairs: list[GearPair]) -> dict[str, np.ndarr
         for name, v in rows.items()
     }
     out[_analyses.MESSAGE] = np.asarray(messages, dtype=object)
+    out[_analyses.REASON] = np.asarray(reasons, dtype=object)
     return out
 
 
