@@ -290,6 +290,37 @@ def test_a_diverged_point_has_no_results_in_a_store(baseline, tmp_path):
     assert ds.reason_ltv.values.tolist() == ["none", "none"]
     assert np.isfinite(ds.p2p_ltv[0]) and np.isnan(ds.p2p_ltv[1])
     assert 0 < float(ds.cycles_ltv[1]) < 300  # the cycles until it diverged are kept
+    assert ds.p2p_ltv.attrs["ancillary_variables"] == "status_ltv reason_ltv"
+
+
+def _legend(fig) -> list[str]:
+    return [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+
+
+def test_maps_show_points_without_a_number_as_categories(baseline):
+    """sweep_plot draws diverged, failed, not computed and +inf cells of a numeric variable
+    in neutral colours with legend entries, not on the colour scale (whose range comes
+    from the finite values only)."""
+    from geardyn.plots import sweep_plot
+
+    axes = {"contact_ratio": [1.1, 1.2, 1.3], "speed_rpm": [3000.0, 8150.0]}
+    ds = sweep(baseline, [geardyn.analyses.LTV(cycles=300), geardyn.analyses.NLTV(cycles=300)],
+               progress=False, **axes)  # fmt: skip
+    assert ds.status_ltv.values[0].tolist() == ["ok", "diverged"]
+    fig = sweep_plot(ds, "p2p_ltv")
+    assert "diverged" in _legend(fig)
+    mesh = fig.axes[0].collections[0]
+    assert mesh.norm.vmax == pytest.approx(float(ds.p2p_ltv.max()))  # finite values only
+    # a point that failed, one not computed yet (partial store), and L_delta = +inf
+    ds = ds.copy(deep=True)
+    ds.p2p_ltv[1, 0], ds.status_ltv[1, 0] = np.nan, "failed"
+    ds.p2p_ltv[2, 0], ds.status_ltv[2, 0] = np.nan, "pending"
+    assert _legend(sweep_plot(ds, "p2p_ltv")) == ["diverged", "failed", "not computed"]
+    ds.L_delta[0, 0] = np.inf
+    assert "+inf: LTV diverged, NLTV bounded" in _legend(sweep_plot(ds, "L_delta"))
+    # a curve marks them too; a categorical map lists the points not computed
+    assert "diverged" in _legend(sweep_plot(ds, "p2p_ltv", contact_ratio=1.1))
+    assert "not computed" in _legend(sweep_plot(ds, "status_ltv"))
 
 
 def test_settings_that_cannot_work_fail_at_sweep_start(baseline, tmp_path, monkeypatch):

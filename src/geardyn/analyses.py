@@ -70,6 +70,9 @@ class Variable:
         Dimensions beyond the sweep axes, e.g. ``(("harmonic", [0, 1, 2, 3]),)``.
     categories : tuple of str
         Names of the codes of a categorical variable.
+    attrs : tuple of (name, text)
+        Further attributes of the dataset variable, e.g. ``(("positive_infinity", "what
+        +inf means"),)``, which :func:`geardyn.plots.sweep_plot` shows in its legend.
     """
 
     dtype: str = "float64"
@@ -77,6 +80,7 @@ class Variable:
     description: str = ""
     extra_dims: tuple[tuple[str, tuple[float, ...]], ...] = ()
     categories: tuple[str, ...] = ()
+    attrs: tuple[tuple[str, str], ...] = ()
 
 
 class Analysis(abc.ABC):
@@ -499,9 +503,10 @@ class LDelta(Derived):
         return {
             "L_delta": Variable(
                 units="dB",
-                description="20 log10(p2p_ltv / p2p_nltv); +inf where the LTV run diverged "
-                "and the NLTV run ended 'ok'; NaN where the NLTV run did not end 'ok' or the "
-                "LTV run failed or did not converge",
+                description="20 log10(p2p_ltv / p2p_nltv); +inf where only the LTV run "
+                "diverged; NaN where the NLTV run is not 'ok' or the LTV run neither 'ok' "
+                "nor 'diverged'",
+                attrs=(("positive_infinity", "LTV diverged, NLTV bounded"),),
             )
         }
 

@@ -391,7 +391,7 @@ class _Layout:
             chunks = self.chunks + tuple(len(v) for _, v in var.extra_dims)
             for d, v in var.extra_dims:
                 coords[d] = (d, np.asarray(v), {"units": "1", "long_name": d.replace("_", " ")})
-            attrs = {"units": var.units, "long_name": var.description}
+            attrs = {"units": var.units, "long_name": var.description, **dict(var.attrs)}
             if name in self.ancillary:
                 attrs["ancillary_variables"] = " ".join(self.ancillary[name])
             if var.dtype in ("status", "code"):

@@ -17,6 +17,19 @@ __all__ = ["sweep_plot"]
 
 _LOG_VARS = ("p2p_ltv", "p2p_nltv", "spectral_radius")
 
+#: the cells of a numeric variable without a number, by why: (label, neutral colour), in
+#: legend order. A cell's reason is its status ("pending": not computed yet), or +inf.
+_NO_VALUE = {
+    "+inf": ("+inf", "black"),
+    "-inf": ("-inf", "0.15"),
+    "diverged": ("diverged", "0.3"),
+    "not_converged": ("not converged", "0.45"),
+    "failed": ("failed", "0.6"),
+    "unstable": ("unstable", "0.7"),
+    "pending": ("not computed", "0.88"),
+    "": ("no value", "white"),
+}
+
 
 def sweep_plot(
     ds: xr.Dataset,
@@ -32,7 +45,16 @@ def sweep_plot(
     Two sweep dimensions give a map (colour for numbers, discrete colours for
     categorical variables such as ``status`` or ``kind``); one gives a curve. Other
     dimensions must be fixed with ``select`` (``damping_ratio=0.01``; nearest value),
-    else their first value is taken. Points not computed yet are left blank.
+    else their first value is taken.
+
+    Points without a number are never coloured as values: on a map of a numeric
+    variable they are drawn in neutral colours, one per reason, each with a legend
+    entry -- "diverged", "failed", "not converged", "not computed" (a partial store),
+    "+inf" (with the variable's ``positive_infinity`` attribute, e.g. ``L_delta`` where
+    the LTV run diverged and the NLTV run stayed bounded) or "no value". The reason is
+    the status the variable names in its ``ancillary_variables`` attribute (else
+    ``status_<suffix>``, else ``status``). A curve marks them along its bottom edge. On
+    a categorical map, points not computed are shown as "not computed".
 
     Parameters
     ----------
@@ -61,10 +83,13 @@ def sweep_plot(
         if dim not in da.dims:
             raise ParameterError(f"sweep_plot({dim}=...)", val, f"a dimension of {list(da.dims)}")
         da = da.sel({dim: val}, method="nearest")
+    first: dict[str, int] = {}
     if da.ndim > 2:
         xd = x or da.dims[-1]
         others = [d for d in da.dims if d != xd]
-        da = da.isel({d: 0 for d in others[1:]})
+        first = {d: 0 for d in others[1:]}
+        da = da.isel(first)
+    why = _why_no_value(ds, variable, da, select, first)
     if log is None:
         log = variable in _LOG_VARS
     fig, (ax,) = figure_axes(ax, figsize=(7.0, 4.8))
@@ -80,41 +105,42 @@ def sweep_plot(
             ax.plot(da[xd].values, codes, "o")
             ax.set_yticks(range(len(cats)), cats)
         else:
-            ax.plot(da[xd].values, da.values, "-")
+            z = np.where(np.isfinite(da.values), da.values, np.nan)
+            ax.plot(da[xd].values, z, "-")
             if log:
                 ax.set_yscale("log")
             ax.set_ylabel(f"{variable} ({units})" if units else variable)
+            handles = []
+            for key, (label, color) in _present(why, da.attrs):
+                sel = why == key
+                handles += ax.plot(da[xd].values[sel], np.full(int(sel.sum()), 0.02), "s",
+                                   color=color, mec="0.2", mew=0.5, label=label,
+                                   transform=ax.get_xaxis_transform())  # fmt: skip
+            if handles:
+                ax.legend(handles=handles, loc="upper left", fontsize="small", framealpha=0.8)
         ax.set_xlabel(_label(ds, xd))
     else:
         xd = x or da.dims[-1]
         if xd not in da.dims:
             raise ParameterError("sweep_plot(x)", x, f"one of {list(da.dims)}")
         yd = [d for d in da.dims if d != xd][0]
+        order = [da.dims.index(yd), da.dims.index(xd)]
         da = da.transpose(yd, xd)
+        why = np.transpose(why, order)
         X, Y = da[xd].values, da[yd].values
         if categorical:
-            from matplotlib.colors import BoundaryNorm, ListedColormap
-            from matplotlib.patches import Patch
-
             vals = np.asarray(da.values).astype(str)
             cats = [c for c in sorted(set(vals.ravel().tolist())) if c != "pending"]
-            codes = np.full(vals.shape, np.nan)
-            for i, c in enumerate(cats):
-                codes[vals == c] = i
             colors = [f"C{i}" for i in range(len(cats))]
-            cmap = ListedColormap(colors or ["C0"])
-            norm = BoundaryNorm(np.arange(len(cats) + 1) - 0.5, max(len(cats), 1))
-            ax.pcolormesh(X, Y, codes, cmap=cmap, norm=norm, shading="nearest")
-            ax.legend(
-                handles=[Patch(color=c, label=n) for c, n in zip(colors, cats, strict=True)],
-                loc="upper left",
-                fontsize="small",
-                framealpha=0.8,
-            )
+            entries = list(zip(cats, zip(cats, colors, strict=True), strict=True))
+            if (vals == "pending").any():
+                entries.append(("pending", _NO_VALUE["pending"]))
+            _category_cells(ax, X, Y, vals, entries)
         else:
             from matplotlib.colors import LogNorm
 
             z = np.asarray(da.values, dtype=float)
+            z = np.where(np.isfinite(z), z, np.nan)
             norm = None
             if log:
                 pos = z[np.isfinite(z) & (z > 0)]
@@ -123,14 +149,87 @@ def sweep_plot(
                 z = np.where(z > 0, z, np.nan)
             mesh = ax.pcolormesh(X, Y, z, shading="nearest", norm=norm, cmap="viridis")
             fig.colorbar(mesh, ax=ax, label=f"{variable} ({units})" if units else variable)
+            _category_cells(ax, X, Y, why, _present(why, da.attrs))
         ax.set_xlabel(_label(ds, xd))
         ax.set_ylabel(_label(ds, yd))
     if done is not None:
-        total = int(np.prod([ds.sizes[d] for d in _sweep_dims(ds)]))
+        total = int(np.prod([ds.sizes[d] for d in _sweep_dims(ds) if d in ds.sizes]))
         if done < total:
             title += f"  [partial: {done}/{total} points]"
-    ax.set_title(title, fontsize="medium")
+    import textwrap
+
+    ax.set_title("\n".join(textwrap.wrap(title, 80)), fontsize="medium")
     return fig
+
+
+def _why_no_value(ds: xr.Dataset, variable: str, da: xr.DataArray,
+                  select: dict[str, float], first: dict[str, int]) -> np.ndarray:  # fmt: skip
+    """Per cell of ``da``: None where it holds a finite number (or is categorical), else a
+    key of :data:`_NO_VALUE`: "+inf", "-inf", or the status of the point."""
+    out = np.full(da.shape, None, dtype=object)
+    if da.dtype.kind in "USO":
+        return out
+    z = np.asarray(da.values, dtype=float)
+    out[np.isnan(z)] = ""
+    out[z == np.inf] = "+inf"
+    out[z == -np.inf] = "-inf"
+    name = _status_name(ds, variable)
+    if name is None:
+        return out
+    st = ds[name]
+    for dim, val in select.items():
+        if dim in st.dims:
+            st = st.sel({dim: val}, method="nearest")
+    st = st.isel({d: i for d, i in first.items() if d in st.dims})
+    st = np.asarray(st.broadcast_like(da).transpose(*da.dims).values).astype(str)
+    nan = np.isnan(z)
+    known = np.isin(st, [k for k in _NO_VALUE if k not in ("", "+inf", "-inf")])
+    out[nan & known] = st[nan & known]
+    return out
+
+
+def _status_name(ds: xr.Dataset, variable: str) -> str | None:
+    """The status variable that says why ``variable`` has no value at a point."""
+    names = str(ds[variable].attrs.get("ancillary_variables", "")).split()
+    names += [f"status_{variable.rsplit('_', 1)[-1]}", "status"]
+    for n in names:
+        if n in ds.data_vars and (n == "status" or n.startswith("status_")):
+            return n
+    return None
+
+
+def _present(why: np.ndarray, attrs) -> list[tuple[str, tuple[str, str]]]:
+    """The (key, (legend label, colour)) of the reasons present in ``why``, in legend
+    order; +inf and -inf labelled with the variable's own explanation, if it has one."""
+    out = []
+    for key, (label, color) in _NO_VALUE.items():
+        if (why == key).any():
+            meaning = attrs.get({"+inf": "positive_infinity", "-inf": "negative_infinity"}
+                                .get(key, ""), "")  # fmt: skip
+            out.append((key, (f"{label}: {meaning}" if meaning else label, color)))
+    return out
+
+
+def _category_cells(ax, X, Y, values: np.ndarray, entries) -> None:
+    """Draw the cells whose ``values`` equal an entry's key in its colour, with a legend
+    entry each; entries: (key, (label, colour))."""
+    if not entries:
+        return
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    codes = np.full(values.shape, np.nan)
+    for i, (key, _) in enumerate(entries):
+        codes[values == key] = i
+    colors = [c for _, (_, c) in entries]
+    norm = BoundaryNorm(np.arange(len(entries) + 1) - 0.5, len(entries))
+    ax.pcolormesh(X, Y, codes, cmap=ListedColormap(colors), norm=norm, shading="nearest")
+    ax.legend(
+        handles=[Patch(facecolor=c, edgecolor="0.4", label=lab) for _, (lab, c) in entries],
+        loc="upper left",
+        fontsize="small",
+        framealpha=0.8,
+    )
 
 
 def _sweep_dims(ds: xr.Dataset) -> list[str]:
