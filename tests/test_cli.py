@@ -184,3 +184,94 @@ def test_ltv_and_simulate_reject_bad_input_before_work(runner, tmp_path, args, p
     res = runner.invoke(main, [*args, "--out", str(tmp_path / "x")])
     assert res.exit_code != 0 and pattern in res.output, res.output
     assert not (tmp_path / "x").exists()
+
+
+FAILING_TOML = """
+analyses = ["floquet", "ltv"]
+[pair]
+preset = "vaishya_singh_2001"
+[axes]
+contact_ratio = [1.1]
+speed_rpm = [3000.0, 8150.0]
+[settings.ltv]
+cycles = 300
+[output]
+store = "fail.zarr"
+"""
+
+
+def test_sweep_prints_a_summary_of_the_failures(runner, tmp_path, monkeypatch):
+    """`geardyn sweep` says which points are not ok, with the reason of the failed ones
+    and the first message of their blocks; `geardyn plot` draws the diverged point as a
+    category of its own (the legend of the figure sweep_plot returns)."""
+    from geardyn import plots
+
+    drawn = {}
+
+    def recording(ds, name, **kw):
+        drawn[name] = fig = sweep_plot(ds, name, **kw)
+        return fig
+
+    sweep_plot = plots.sweep_plot
+    monkeypatch.setattr(plots, "sweep_plot", recording)
+    path = tmp_path / "sweep.toml"
+    path.write_text(FAILING_TOML)
+    res = runner.invoke(main, ["sweep", str(path), "--no-progress"])
+    assert res.exit_code == 0, res.output
+    assert "status: {'diverged': 1, 'ok': 1}" in res.output
+    assert "  status_ltv: diverged 1\n" in res.output
+    assert "first failure message" not in res.output
+    res = runner.invoke(main, ["plot", str(tmp_path / "fail.zarr"), "--out", str(tmp_path / "p")])
+    assert res.exit_code == 0, res.output
+    legend = drawn["p2p_ltv"].axes[0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["diverged"]
+    assert (tmp_path / "p" / "p2p_ltv.png").exists()
+    # a step budget too small: every LTV point fails, for the reason of the kernel
+    path.write_text(FAILING_TOML.replace("cycles = 300", "cycles = 3\nsolver = "
+                                         '{ name = "dopri5", max_steps = 10 }'))  # fmt: skip
+    res = runner.invoke(main, ["sweep", str(path), "--no-progress", "--overwrite"])
+    assert res.exit_code == 0, res.output
+    assert "status: {'failed': 2}" in res.output
+    assert "  status_ltv: failed 2 (step_budget 2)\n" in res.output
+    assert "  status: failed 2 (step_budget 2)\n" in res.output
+    assert "first failure message of 1 block(s):\n  block 0,0: ltv: failed in cycle 1: " in (
+        res.output
+    )
+
+
+def test_sweep_refuses_settings_that_cannot_work_before_any_block(runner, tmp_path):
+    """[settings.ltv] cycles = 1e9: the error simulate gives, naming the field, and no
+    store is made (previously: every point 'failed' without a reason)."""
+    path = tmp_path / "sweep.toml"
+    path.write_text(FAILING_TOML.replace("cycles = 300", "cycles = 1e9"))
+    res = runner.invoke(main, ["sweep", str(path), "--no-progress"])
+    assert res.exit_code != 0 and "Traceback" not in res.output
+    assert "LTV.cycles = 1000000000 is not allowed" in res.output, res.output
+    assert not (tmp_path / "fail.zarr").exists()
+
+
+def test_simulate_and_ltv_on_a_diverging_point_report_the_growth(runner, tmp_path):
+    """An LTV run inside the period-doubling zone near 2 f_n / 3 diverges: `geardyn
+    simulate` says after how many cycles and how fast it grew (the exact Floquet
+    multiplier), not a peak-to-peak; `geardyn ltv` says a run grows by the spectral radius."""
+    import re
+
+    import xarray as xr
+
+    import geardyn as gd
+
+    sets = ["--set", "contact_ratio=1.1", "--set", "speed_rpm=8150"]
+    res = runner.invoke(main, ["simulate", *sets, "--model", "ltv", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    m = re.search(r"diverged after (\d+) cycles \(growth ×([\d.]+) per cycle\)", res.output)
+    assert m, res.output
+    assert "peak-to-peak" not in res.output
+    with xr.open_dataset(tmp_path / "trajectory.nc", engine="scipy") as ds:
+        tr = gd.Trajectory.from_dataset(ds.load())
+    assert tr.status == "diverged" and int(m.group(1)) == tr.cycles
+    pair = gd.GearPair.vaishya_singh_2001().replace(contact_ratio=1.1, speed_rpm=8150.0)
+    rho = gd.floquet(pair).spectral_radius
+    assert float(m.group(2)) == pytest.approx(rho, rel=0.02)
+    res = runner.invoke(main, ["ltv", *sets, "--out", str(tmp_path / "ltv")])
+    assert res.exit_code == 0, res.output
+    assert f"no bounded response: a run grows ×{rho:.4g} per cycle" in res.output

@@ -175,13 +175,21 @@ def ltv(
     mults = ", ".join(f"{m:.6g}" for m in fl.multipliers)
     click.echo(f"Floquet: {fl.kind}, multipliers {mults}, spectral radius {fl.spectral_radius:.6g}")
     click.echo(f"periodic response: status {r.status}; {r.message}".rstrip("; "))
-    click.echo(
-        f"  mean {r.mean * 1e6:.5g} um, peak-to-peak {r.peak_to_peak * 1e6:.5g} um "
-        f"(max {r.delta_max * 1e6:.5g} um at {r.time_of_max * 1e3:.4f} ms, "
-        f"min {r.delta_min * 1e6:.5g} um at {r.time_of_min * 1e3:.4f} ms)"
-    )
-    amps = " ".join(f"{a * 1e6:.4g}" for a in r.amplitudes[1:])
-    click.echo(f"  harmonic amplitudes 1..{r.harmonics} (um): {amps}")
+    if r.status == "failed":
+        click.echo("  no periodic solution, no peak-to-peak")
+    else:
+        if r.status == "unstable":  # a run grows away from it: no steady peak-to-peak
+            click.echo(
+                f"  no bounded response: a run grows ×{fl.spectral_radius:.4g} per cycle "
+                "(largest |Floquet multiplier|); the unstable periodic solution:"
+            )
+        click.echo(
+            f"  mean {r.mean * 1e6:.5g} um, peak-to-peak {r.peak_to_peak * 1e6:.5g} um "
+            f"(max {r.delta_max * 1e6:.5g} um at {r.time_of_max * 1e3:.4f} ms, "
+            f"min {r.delta_min * 1e6:.5g} um at {r.time_of_min * 1e3:.4f} ms)"
+        )
+        amps = " ".join(f"{a * 1e6:.4g}" for a in r.amplitudes[1:])
+        click.echo(f"  harmonic amplitudes 1..{r.harmonics} (um): {amps}")
     out_dir.mkdir(parents=True, exist_ok=True)
     nc = out_dir / "periodic_response.nc"
     ds = r.to_dataset()
@@ -246,10 +254,7 @@ def simulate(
     )
     click.echo(f"{tr.model.label}, {pair.speed_rpm:g} rpm: status {tr.status} after "
                f"{tr.cycles} cycles; {tr.message}".rstrip("; "))  # fmt: skip
-    click.echo(
-        f"  peak-to-peak {tr.peak_to_peak(2) * 1e6:.5g} um over the last 2 cycles, "
-        f"{tr.steps} steps, {tr.n_events} friction events"
-    )
+    click.echo(f"  {_run_summary(tr)}, {tr.steps} steps, {tr.n_events} friction events")
     out_dir.mkdir(parents=True, exist_ok=True)
     nc = out_dir / "trajectory.nc"
     tr.to_dataset().to_netcdf(nc, engine="scipy")
@@ -262,6 +267,17 @@ def simulate(
     png = out_dir / "trajectory.png"
     fig.savefig(png, dpi=130)
     click.echo(f"wrote {nc}, {png}")
+
+
+def _run_summary(tr) -> str:
+    """What a run reached: its peak-to-peak, or, for a run without one, why not."""
+    if tr.status == "diverged":
+        g = tr.growth_per_cycle()
+        growth = f"growth ×{g:.4g} per cycle" if np.isfinite(g) else "growth not measured"
+        return f"diverged after {tr.cycles} cycles ({growth})"
+    if tr.status == "failed":
+        return f"failed after {tr.cycles} cycles ({tr.failure.label}): no peak-to-peak"
+    return f"peak-to-peak {tr.peak_to_peak(2) * 1e6:.5g} um over the last 2 cycles"
 
 
 @main.command()
@@ -379,6 +395,51 @@ def sweep_cmd(
         for k, v in zip(*np.unique(ds["status"].values, return_counts=True), strict=True)
     }
     click.echo(f"status: {counts}")
+    for line in _failure_summary(ds):
+        click.echo(line)
+
+
+#: at most this many block messages in the failure summary of `geardyn sweep`
+_MESSAGES_SHOWN = 5
+
+
+def _failure_summary(ds) -> list[str]:
+    """Lines on the points that are not "ok": per status variable the counts per status
+    (and, for "failed", per reason), then the first failure message of the blocks."""
+    import json
+
+    names = [n for n in ds.data_vars if n.startswith("status_")] + ["status"]
+    lines = []
+    for name in names:
+        st = np.asarray(ds[name].values).astype(str).ravel()
+        reason_var = "reason" + name[len("status") :]
+        why = (
+            np.asarray(ds[reason_var].values).astype(str).ravel()
+            if reason_var in ds.data_vars
+            else np.full(st.shape, "")
+        )
+        parts = []
+        for status in sorted(set(st.tolist()) - {"ok"}):
+            sel = st == status
+            part = f"{status} {int(sel.sum())}"
+            if status == "failed":
+                r, c = np.unique(why[sel], return_counts=True)
+                known = [f"{a} {b}" for a, b in zip(r, c, strict=True) if a]
+                part += f" ({', '.join(known)})" if known else ""
+            parts.append(part)
+        if parts:
+            lines.append(f"  {name}: " + "; ".join(parts))
+    if lines:
+        lines.insert(0, "points not ok, by status variable (failed: by reason):")
+    failures = json.loads(ds.attrs.get("block_failures", "{}") or "{}")
+    if failures:
+        lines.append(f"first failure message of {len(failures)} block(s):")
+        for key, msg in list(failures.items())[:_MESSAGES_SHOWN]:
+            lines.append(f"  block {key}: {msg}")
+        if len(failures) > _MESSAGES_SHOWN:
+            lines.append(f"  ... {len(failures) - _MESSAGES_SHOWN} more in the attribute "
+                         "block_failures")  # fmt: skip
+    return lines
 
 
 @main.command()
