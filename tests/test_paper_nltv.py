@@ -85,3 +85,37 @@ def test_fig13_14_friction_stabilises_saddle_node_point(figures):
     assert decode(d14.status_nltv) == "ok"
     assert float(d14.line_ratio_correlation) > 0.9
     assert "1.473" in c13
+
+
+@pytest.mark.parametrize("number", [15, 16])
+def test_maps_show_unbounded_ltv_points_as_a_category(number, monkeypatch):
+    """Figures 15/16 where the LTV run diverged and the NLTV run ended 'ok': L_delta (and
+    gamma) is +inf, drawn as a category with a legend entry, never as a colour of the
+    scale, and the caption counts those points apart from the finite values. The quick
+    grid has no such point, so two are made so (statuses and values as a sweep gives)."""
+    import importlib
+
+    mod = importlib.import_module(f"geardyn.paper.fig{number}")
+    real = mod.sweep
+
+    def with_unbounded_points(*args, **kwargs):
+        ds = real(*args, **kwargs)
+        if "L_delta" in ds:
+            ok = np.argwhere((ds.status_ltv.values == "ok") & (ds.status_nltv.values == "ok"))
+            for i, j in ok[:2]:
+                ds.status_ltv[i, j], ds.p2p_ltv[i, j], ds.L_delta[i, j] = "diverged", np.nan, np.inf
+        return ds
+
+    monkeypatch.setattr(mod, "sweep", with_unbounded_points)
+    out = mod.build(quick=True)
+    ax = out.figure.axes[0 if number == 15 else 1]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    name = "L_delta" if number == 15 else "gamma"
+    assert f"{name} = +inf: LTV diverged, NLTV bounded" in legend
+    for mesh in ax.collections[:1]:  # the colour scale spans the finite values only
+        assert np.isfinite(mesh.norm.vmax)
+    if number == 15:
+        assert "Measured: 2 points have L_delta = +inf; the 176 finite values" in out.caption
+    else:
+        assert "gamma is +inf (grey, 2 points" in out.caption
+    assert np.isinf(out.data.L_delta.values).sum() == 2

@@ -96,6 +96,9 @@ def build(quick: bool = False) -> FigureOutput:
 
     ax = axes[0, 1]
     lg = np.log10(gamma.values)
+    # gamma = +inf where the LTV run diverged and the NLTV run ended 'ok': a category
+    unbounded = lg == np.inf
+    lg = np.where(np.isfinite(lg), lg, np.nan)
     mesh = ax.pcolormesh(
         r_ti,
         g_ti,
@@ -106,6 +109,8 @@ def build(quick: bool = False) -> FigureOutput:
         vmax=max(1.0, np.nanmax(lg)) if np.isfinite(lg).any() else 1.0,
     )
     fig.colorbar(mesh, ax=ax, label="log10 gamma = log10(p2p_LTV / p2p_NLTV)")
+    ax.pcolormesh(r_ti, g_ti, np.where(unbounded, 1.0, np.nan), cmap=ListedColormap(["0.55"]),
+                  shading="nearest")  # fmt: skip
     if np.isfinite(lg).sum() > 4:
         ax.contour(
             r_ti, g_ti, lg, levels=[np.log10(3), 2.0, 5.0], colors=["w", "C0", "C2"], linewidths=1.0
@@ -115,7 +120,12 @@ def build(quick: bool = False) -> FigureOutput:
     rr, gg = np.meshgrid(r_ti, g_ti)
     ms = 4.0 if bad.size < 2000 else 1.5
     ax.plot(rr[bad], gg[bad], "x", color="C3", ms=ms, label="NLTV not bounded/steady")
-    ax.legend(fontsize="small", loc="upper left")
+    ax.legend(
+        handles=[Patch(color="0.55", label="gamma = +inf: LTV diverged, NLTV bounded")]
+        + ax.get_legend_handles_labels()[0],
+        fontsize="small",
+        loc="upper left",
+    )
     ax.set_xlabel("pinion speed (rpm)")
     ax.set_ylabel("contact ratio")
     ax.set_title("(b) gamma from time integration (contours 3, 100, 1e5)", fontsize="medium")
@@ -126,7 +136,7 @@ def build(quick: bool = False) -> FigureOutput:
     )
     unstable = fl_at.values > 1.0
     big = gamma.values > 100
-    defined = np.isfinite(gamma.values)
+    defined = ~np.isnan(gamma.values)  # +inf (LTV diverged, NLTV bounded) is defined
     n_u, n_s = int((unstable & defined).sum()), int((~unstable & defined).sum())
     hit = int((big & unstable & defined).sum())
     false_alarm = int((big & ~unstable & defined).sum())
@@ -156,8 +166,9 @@ def build(quick: bool = False) -> FigureOutput:
         f"engine ({g_ti.size} x {r_ti.size} points, LTV and NLTV with rigid_body='project', "
         f"at most 300 mesh cycles, stopped at steady state; {STARTS} Statuses LTV: "
         f"{counts(ti.status_ltv.values)}; NLTV: {counts(ti.status_nltv.values)}). gamma is "
-        "defined where the NLTV run ended 'ok'; where the LTV run diverged it is the ratio at "
-        "the divergence guard, a lower bound. Dashed black: exact Floquet boundary. "
+        "defined where the NLTV run ended 'ok' and the LTV run ended 'ok' or diverged; where "
+        f"the LTV run diverged gamma is +inf (grey, {int(unbounded.sum())} points: the LTV "
+        "response is unbounded, the NLTV one bounded). Dashed black: exact Floquet boundary. "
         f"Comparison of the paper's threshold gamma > 100 with the exact boundary: of {n_u} "
         f"Floquet-unstable points with gamma defined, {hit} have gamma > 100; of {n_s} stable "
         f"points, {false_alarm} have gamma > 100. "
