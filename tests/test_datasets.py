@@ -24,7 +24,11 @@ from geardyn.solvers import Record
 
 BASE = gd.GearPair.vaishya_singh_2001()
 #: the one flag_meanings of each kind of categorical variable
-MEANINGS = {"status": " ".join(datasets.STATUS_NAMES), "kind": " ".join(KINDS)}
+MEANINGS = {
+    "status": " ".join(datasets.STATUS_NAMES),
+    "kind": " ".join(KINDS),
+    "reason": " ".join(gd.codes.FailureCode.labels()),
+}
 
 
 def _family(name: str) -> str | None:
@@ -33,6 +37,8 @@ def _family(name: str) -> str | None:
         return "kind"
     if "status" in name:
         return "status"
+    if name == "reason" or name.startswith("reason_"):
+        return "reason"
     return None
 
 
@@ -134,7 +140,12 @@ def test_one_flag_meanings_per_family_across_all_files(written):
         for vname, var in ds.variables.items():
             if _family(vname) and datasets.is_categorical(var.attrs):
                 seen.setdefault((_family(vname), origin), set()).add(var.attrs["flag_meanings"])
-    assert seen == {(f, o): {MEANINGS[f]} for f in MEANINGS for o in ("figure", "sweep", "result")}
+    # the reasons of failed points are sweep variables (a single result has its status and
+    # failure as attributes)
+    expect = {(f, o) for f in MEANINGS for o in ("figure", "sweep", "result")} - {
+        ("reason", "result")
+    }
+    assert seen == {key: {MEANINGS[key[0]]} for key in expect}
 
 
 def test_statuses_are_numbered_alike_in_every_figure(written):
