@@ -151,6 +151,7 @@ def build(quick: bool = False) -> FigureOutput:
                 {"contact_ratio": "gamma_time", "speed_rpm": "rpm_time"}
             ),
         ],
+        compat="no_conflicts",  # the default today, explicit so that it does not change
         combine_attrs="drop_conflicts",  # keeps each variable's attributes
     )
     data.attrs = {"pair": pair.to_json(), "analyses_floquet": fl.attrs["analyses"],
