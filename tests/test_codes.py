@@ -36,6 +36,7 @@ FROZEN = {
         "STEP_BUDGET": 2,
         "EVENT_STORM": 3,
         "NON_FINITE": 4,
+        "INTERRUPTED": 9,
     },
     codes.FloquetKind: {
         "STABLE": 0,

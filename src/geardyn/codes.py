@@ -151,6 +151,10 @@ class FailureCode(Code):
     EVENT_STORM = 3
     #: non-finite numbers
     NON_FINITE = 4
+    #: stopped by an interrupt (Ctrl-C) or because the calling thread raised; geardyn then
+    #: raises ``KeyboardInterrupt`` rather than returning the run (5-8 are left free for
+    #: the reasons of failed sweep points)
+    INTERRUPTED = 9
 
 
 class FloquetKind(Code):

@@ -8,6 +8,11 @@ are run-time integer codes, so that numba compiles each driver once (``cache=Tru
 the machine code on disk). The right-hand side is ``_coeffs`` (phase only) then ``_state``;
 RK4 reads ``_coeffs`` from a table of its step nodes built once per run.
 
+Every trajectory reads an abort flag (an int64 array of one that another thread sets, see
+``geardyn._engine.run``) before it starts and every :data:`ABORT_EVERY` steps, and stops
+with status FAILED, failure INTERRUPTED, once it is set: a run can be stopped (Ctrl-C)
+within a millisecond or so, without changing any number of a run that is not stopped.
+
 Time is kept as (cycle index, local time within the mesh cycle); every function of the
 mesh cycle depends on the phase ``tau = t_local / t_c`` only. Each cycle is cut into the
 smooth segments between the breakpoints; steps land on every segment end.
@@ -183,6 +188,7 @@ _FAIL_NONE = int(FailureCode.NONE)
 _FAIL_STEP_UNDERFLOW = int(FailureCode.STEP_UNDERFLOW)
 _FAIL_STEP_BUDGET = int(FailureCode.STEP_BUDGET)
 _FAIL_EVENT_STORM = int(FailureCode.EVENT_STORM)
+_FAIL_INTERRUPTED = int(FailureCode.INTERRUPTED)
 
 _TWO_PI = 2.0 * math.pi
 _TWO_OVER_PI = 2.0 / math.pi
@@ -190,6 +196,9 @@ _M2IN = 1.0 / 0.0254
 _NPM2LBFIN = 0.0254 / 4.4482216152605
 _LN10 = math.log(10.0)
 _MAX_SUBEVENTS = 64  # events in a row without completing a step before giving up
+#: a running trajectory reads the abort flag once every this many steps (a power of 2)
+ABORT_EVERY = 1024
+_ABORT_MASK = ABORT_EVERY - 1
 
 
 # ======================================================================== helpers
@@ -201,6 +210,24 @@ def _data_ptr(typingctx, arr):
     def codegen(context, builder, signature, args):
         ary = context.make_array(signature.args[0])(context, builder, args[0])
         return ary.data
+
+    return sig, codegen
+
+
+@intrinsic
+def _flag(typingctx, arr):
+    """``arr[0]`` of an int64 array, read by an atomic (monotonic) load.
+
+    The abort flag is written by another thread while a kernel runs; an ordinary load
+    could be hoisted out of the step loop by the compiler, an atomic one is read anew at
+    every call.
+    """
+    sig = types.int64(arr)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        typ = context.get_data_type(signature.args[0].dtype)
+        return builder.load_atomic(ary.data, "monotonic", 8, typ=typ)
 
     return sig, codegen
 
@@ -1119,9 +1146,18 @@ def _switch_mode(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
 _SCHEME = -1  # set per compiled copy of _point_py (see _variant): _SCHEME_RK4 or _SCHEME_DOPRI5
 
 
-def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf):
-    """Integrate one trajectory with the scheme ``_SCHEME`` (a :class:`~geardyn.codes.Scheme`)."""
+def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf, abort):
+    """Integrate one trajectory with the scheme ``_SCHEME`` (a :class:`~geardyn.codes.Scheme`).
+
+    ``abort`` is the abort flag (int64 array of one): read before the start and every
+    :data:`ABORT_EVERY` steps; once it is non-zero the run stops with status FAILED,
+    failure INTERRUPTED (the Python side then raises KeyboardInterrupt).
+    """
     scheme = _SCHEME
+    if _flag(abort) != 0:  # interrupted before this trajectory started
+        oi_[O_STATUS] = _ST_FAILED
+        oi_[O_FAIL] = _FAIL_INTERRUPTED
+        return
     nx = ip_[Q_NX]
     nper = max(ip_[Q_SSPER], 1)
     own = np.zeros((12, nx))  # work vectors, owned here and used through borrowed views
@@ -1287,6 +1323,11 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                         _rhs(t1, xn, fn, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                         evals += 1
                 steps += 1
+                if (steps & _ABORT_MASK) == 0 and _flag(abort) != 0:
+                    status = _ST_FAILED
+                    oi[O_FAIL] = _FAIL_INTERRUPTED
+                    stop = True
+                    break
                 if scheme == _SCHEME_DOPRI5 and steps > maxsteps:
                     status = _ST_FAILED
                     oi[O_FAIL] = _FAIL_STEP_BUDGET
@@ -1419,18 +1460,20 @@ _point_dopri = _variant(_point_py, "_dopri", _SCHEME=_SCHEME_DOPRI5)
 
 
 @njit(parallel=True, cache=True, nogil=True)
-def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, XF):
+def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, XF, ABORT):
     """Integrate every point of the batch (prange over independent trajectories);
-    ``scheme`` is an ``int`` of :class:`geardyn.codes.Scheme`."""
+    ``scheme`` is an ``int`` of :class:`geardyn.codes.Scheme`. ``ABORT`` (int64 array of
+    one, set by another thread) stops every trajectory within :data:`ABORT_EVERY` steps
+    once non-zero; the points not started yet do not start."""
     n = P.shape[0]
     for k in prange(n):
         if scheme == _SCHEME_RK4:
             _point_rk4(
                 P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
-                CMIN[k], REC[k], EVR[k], XF[k],
+                CMIN[k], REC[k], EVR[k], XF[k], ABORT,
             )  # fmt: skip
         else:
             _point_dopri(
                 P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
-                CMIN[k], REC[k], EVR[k], XF[k],
+                CMIN[k], REC[k], EVR[k], XF[k], ABORT,
             )  # fmt: skip

@@ -25,6 +25,10 @@ _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
 _DISCONTINUOUS = (FrictionCode.COULOMB, FrictionCode.KELLEY_LEMANSKI)
 #: default divergence threshold, in static deflection scales (see :func:`divergence_threshold`)
 DIVERGENCE_SCALES = 1e3
+#: RK4 tabulates the phase-only coefficients (``RK4.tabulate``) for at most this many
+#: steps per mesh cycle (336 bytes a step: 34 MB per running trajectory); above it every
+#: stage is evaluated in full, which gives the same numbers
+TABLE_MAX_STEPS = 100_000
 
 
 @dataclass
@@ -44,7 +48,12 @@ class Batch:
     record_cycles: int
     event_capacity: int
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The input arrays of the kernel, in its order (P, IP, SEG, KF, EF, FP, FLT, X0)."""
+        return self.P, self.IP, self.SEG, self.KF, self.EF, self.FP, self.FLT, self.X0
+
     def outputs(self) -> tuple[np.ndarray, ...]:
+        """New output arrays of the kernel, in its order (OI, CMAX, CMIN, REC, EVR, XF)."""
         n = self.P.shape[0]
         oi = np.zeros((n, K.NOI), dtype=np.int64)
         cmax = np.full((n, self.cycles), np.nan)
@@ -314,7 +323,8 @@ def pack(
         IP[k, K.Q_NX] = nx
         IP[k, K.Q_MAXSTEPS] = solver.max_steps if isinstance(solver, DoPri5) else 0
         IP[k, K.Q_DISC] = 1 if (is_nltv and fcode in _DISCONTINUOUS) else 0
-        IP[k, K.Q_TAB] = 1 if (isinstance(solver, RK4) and solver.tabulate) else 0
+        tab = isinstance(solver, RK4) and solver.tabulate
+        IP[k, K.Q_TAB] = 1 if tab and SEG[k, :ns, K.F_M].sum() <= TABLE_MAX_STEPS else 0
 
         thg0 = 0.0
         if isinstance(rb, Ground):

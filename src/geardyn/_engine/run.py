@@ -1,11 +1,37 @@
-"""Batch runner: pack, call the compiled kernel, unpack into Trajectory objects (private)."""
+"""Batch runner: pack, call the compiled kernel, unpack into Trajectory objects (private).
+
+Interrupting a run (Ctrl-C)
+    Python runs signal handlers in the main thread only, between bytecodes: while the
+    main thread is inside a compiled kernel, a SIGINT waits until the kernel returns. So a
+    kernel called from the main thread (:func:`call_kernel`) runs in a helper thread
+    ("geardyn-kernel") while the main thread waits for it, a quarter of a second at a
+    time: a SIGINT raises KeyboardInterrupt in the waiting main thread (whatever SIGINT
+    handler is installed: one that does not raise lets the run go on). The kernel reads an
+    abort flag (an int64 array of one) every :data:`~geardyn._engine.kernels.ABORT_EVERY`
+    steps; any exception that leaves the wait sets it, the main thread waits until the
+    kernel has stopped (a second Ctrl-C leaves it to stop on its own), and the exception
+    propagates.
+
+    The flag belongs to an :func:`interruptible` section (a new flag per outermost
+    section of a thread). Work the section hands to other threads through :func:`carry`
+    (the two halves of a large batch, the blocks of a sweep) runs its kernels in those
+    threads under the same flag: when the section is left by an exception the flag is
+    set, those kernels stop and raise KeyboardInterrupt in their thread, and the thread
+    pool's exit does not wait for whole blocks. A kernel called outside any section of its
+    thread (a thread of the user's own) gets a flag that nothing sets. Nothing changes
+    for a run that is not interrupted: the flag is only read.
+"""
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
+import functools
+import os
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +48,143 @@ _FAIL = {
     FailureCode.STEP_BUDGET: "the step budget (DoPri5.max_steps) was exhausted",
     FailureCode.EVENT_STORM: "more than 64 friction events within one step (chattering)",
     FailureCode.NON_FINITE: "non-finite numbers",
+    FailureCode.INTERRUPTED: "interrupted",
 }
+
+#: seconds the main thread waits for a kernel between two looks at pending signals
+_POLL = 0.25
+_local = threading.local()  # .stack: the abort flags of the thread's sections (innermost last)
+_pool_state: tuple[int, ThreadPoolExecutor] | None = None  # (pid, the kernel thread)
+
+
+def _main() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _stack() -> list[np.ndarray]:
+    if not hasattr(_local, "stack"):
+        _local.stack = []
+    return _local.stack
+
+
+def current_flag() -> np.ndarray:
+    """The abort flag the calling thread's kernels read: its innermost section's (or the
+    one :func:`carry` gave it), else a new one that nothing sets."""
+    stack = _stack()
+    return stack[-1] if stack else np.zeros(1, dtype=np.int64)
+
+
+@contextlib.contextmanager
+def _under(flag: np.ndarray) -> Iterator[np.ndarray]:
+    stack = _stack()
+    stack.append(flag)
+    try:
+        yield flag
+    finally:
+        # every entry of a thread's stack is one flag (sections nest, a carried function
+        # runs in a thread of its own), so the order in which sections end (a generator
+        # closed late) does not matter
+        stack.pop()
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[np.ndarray]:
+    """A section whose kernels, in this thread or handed to others, stop if it raises.
+
+    The outermost section of a thread gets a new abort flag (yielded; nested sections
+    share it). An exception that leaves a section (KeyboardInterrupt from Ctrl-C, or any
+    error) sets it, so that the kernels it runs in other threads through :func:`carry`
+    stop within a few thousand steps and raise KeyboardInterrupt there.
+    """
+    with _under(current_flag()) as flag:
+        try:
+            yield flag
+        except BaseException:
+            flag[0] = 1
+            raise
+
+
+def carry(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` wrapped to run (in a worker thread) under the calling thread's abort flag.
+
+    Call it inside an :func:`interruptible` section, whose flag the workers then read.
+    """
+    flag = current_flag()
+
+    @functools.wraps(fn)
+    def wrapped(*args: Any, **kwargs: Any) -> Any:
+        with _under(flag):
+            return fn(*args, **kwargs)
+
+    return wrapped
+
+
+def _kernel_thread() -> ThreadPoolExecutor:
+    """The helper thread that runs the main thread's kernels (a new one after a fork)."""
+    global _pool_state
+    if _pool_state is None or _pool_state[0] != os.getpid():
+        pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="geardyn-kernel")
+        _pool_state = (os.getpid(), pool)
+    return _pool_state[1]
+
+
+def _run_kernel(scheme: int, arrays: tuple[np.ndarray, ...], threads: int | None,
+                flag: np.ndarray) -> None:  # fmt: skip
+    with _threads(threads):
+        K.run_batch(scheme, *arrays, flag)
+
+
+def _interrupted() -> KeyboardInterrupt:
+    return KeyboardInterrupt("geardyn: the run was interrupted in the main thread")
+
+
+def call_kernel(scheme: int, arrays: tuple[np.ndarray, ...], threads: int | None) -> None:
+    """``K.run_batch(scheme, *arrays, flag)``, stoppable by Ctrl-C (see the module docstring).
+
+    Parameters
+    ----------
+    scheme : int
+        :class:`geardyn.codes.Scheme` of the batch.
+    arrays : tuple of ndarray
+        The batch arrays (P ... X0) and the outputs (OI ... XF), in the kernel's order.
+    threads : int or None
+        numba threads for the call (None: the calling thread's setting).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If the run was interrupted; every trajectory of the kernel has stopped by then.
+    """
+    if not _main():
+        flag = current_flag()
+        if flag[0]:  # the section was left: do not start
+            raise _interrupted()
+        _run_kernel(scheme, arrays, threads, flag)
+        if flag[0]:
+            raise _interrupted()
+        return
+    import numba
+
+    # numba's thread count is per thread: the helper thread takes the caller's
+    n = numba.get_num_threads() if threads is None else threads
+    with interruptible() as flag:
+        try:
+            fut = _kernel_thread().submit(_run_kernel, scheme, arrays, n, flag)
+        except RuntimeError:  # the interpreter is shutting down: no new threads
+            _run_kernel(scheme, arrays, threads, flag)
+            return
+        try:
+            while True:
+                try:
+                    fut.result(timeout=_POLL)
+                    return
+                except concurrent.futures.TimeoutError:
+                    continue
+        except BaseException:
+            if not fut.done():  # interrupted while waiting: stop the kernel, then raise
+                flag[0] = 1
+                concurrent.futures.wait([fut])
+            raise
 
 
 @contextlib.contextmanager
@@ -59,8 +221,12 @@ def run(
             sub = [pairs[i] for i in idx]
             return execute(pack(sub, spec, init), sub, spec, None)
 
-        with ThreadPoolExecutor(max_workers=2, thread_name_prefix="geardyn-half") as ex:
-            parts = list(ex.map(half, halves))
+        # an interrupt (or error) in the main thread stops both halves before the pool waits
+        with (
+            ThreadPoolExecutor(max_workers=2, thread_name_prefix="geardyn-half") as ex,
+            interruptible(),
+        ):
+            parts = list(ex.map(carry(half), halves))
         out: list[Trajectory] = [None] * n  # type: ignore[list-item]
         for idx, part in zip(halves, parts, strict=True):
             for i, tr in zip(idx, part, strict=True):
@@ -94,25 +260,10 @@ def execute(
     batch: Batch, pairs: Sequence[GearPair], spec: RunSpec, threads: int | None
 ) -> list[Trajectory]:
     """Run a packed batch and read its results back into Trajectory objects."""
-    oi, cmax, cmin, rec, evr, xf = batch.outputs()
-    with _threads(threads):
-        K.run_batch(
-            int(spec.solver.scheme),  # an int: numba compiles the kernel for int64
-            batch.P,
-            batch.IP,
-            batch.SEG,
-            batch.KF,
-            batch.EF,
-            batch.FP,
-            batch.FLT,
-            batch.X0,
-            oi,
-            cmax,
-            cmin,
-            rec,
-            evr,
-            xf,
-        )
+    outputs = batch.outputs()
+    oi, cmax, cmin, rec, evr, xf = outputs
+    # the scheme as an int: numba compiles the kernel for int64
+    call_kernel(int(spec.solver.scheme), batch.arrays() + outputs, threads)
     settings = spec.settings()
     return [
         _unpack(

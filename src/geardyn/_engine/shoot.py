@@ -26,7 +26,7 @@ from ..codes import StatusCode
 from ..solvers import Record, Solver
 from . import kernels as K
 from .pack import Batch, pack, with_control
-from .run import execute
+from .run import call_kernel, execute
 from .spec import RunSpec
 from .trajectory import Trajectory
 
@@ -44,9 +44,9 @@ def _one_cycle(
         X0=batch.X0[idx].copy(),
     )
     sub.X0[:, :2] = x
-    oi, cmax, cmin, rec, evr, xf = sub.outputs()
-    K.run_batch(int(solver.scheme), sub.P, sub.IP, sub.SEG, sub.KF, sub.EF, sub.FP, sub.FLT, sub.X0,
-                oi, cmax, cmin, rec, evr, xf)  # fmt: skip
+    outputs = sub.outputs()
+    oi, xf = outputs[0], outputs[-1]
+    call_kernel(int(solver.scheme), sub.arrays() + outputs, None)
     return xf[:, :2].copy(), oi[:, K.O_STATUS].copy()
 
 

@@ -625,8 +625,15 @@ def _in_process(layout: _Layout, todo: list[tuple[int, ...]], bar):
             _advance(bar, layout, b)
             yield b, _encode(layout, res)
         return
-    with ThreadPoolExecutor(max_workers=2, thread_name_prefix="geardyn-block") as pool:
-        for b, res in pool.map(one, queue):
+    from .._engine.run import carry, interruptible
+
+    # leaving this (Ctrl-C, an error, the generator closed) stops the blocks' kernels
+    # before the pool waits for its threads
+    with (
+        ThreadPoolExecutor(max_workers=2, thread_name_prefix="geardyn-block") as pool,
+        interruptible(),
+    ):
+        for b, res in pool.map(carry(one), queue):
             _advance(bar, layout, b)
             yield b, _encode(layout, res)
 
