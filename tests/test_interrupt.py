@@ -1,4 +1,5 @@
-"""Interruptible work: Ctrl-C stops a compiled run.
+"""Bounded, interruptible work: Ctrl-C stops a compiled run, a run known to be too long is
+refused before it starts, and a step budget that runs out says what to do.
 
 The Ctrl-C tests send SIGINT to a subprocess running a run that would take many minutes
 and check that it *ended* within a generous bound (:data:`BOUND` s, against >= 5 min
@@ -19,11 +20,12 @@ import numpy as np
 import pytest
 
 import geardyn as gd
-from geardyn import codes, solvers
+from geardyn import analyses, codes, friction, solvers
 from geardyn._engine import kernels as K
 from geardyn._engine import pack as P
 from geardyn._engine import run as R
 from geardyn._engine.spec import RunSpec
+from geardyn.errors import ParameterError
 from geardyn.models import make_model
 from geardyn.status import Status
 
@@ -84,6 +86,11 @@ def _env():
 @pytest.mark.parametrize("mode", list(SLOW))
 def test_ctrl_c_stops_a_long_compiled_run(mode):
     solver, cycles, points = SLOW[mode]
+    slow = BASE.replace(speed_rpm=SLOW_RPM)
+    # without the signal the run would take at least 1e9 steps (minutes), and it is not
+    # refused
+    least = P.least_steps_per_cycle(slow, make_model("nltv", None), solver) * cycles
+    assert least <= P.MAX_STEPS and least * points >= 1e9
     proc = subprocess.Popen(
         [sys.executable, "-c", CHILD, mode, str(cycles)],
         stdout=subprocess.PIPE,
@@ -200,3 +207,91 @@ def test_a_worker_of_an_interrupted_section_raises_keyboard_interrupt():
     th.start()
     th.join()
     assert flags == [0]
+
+
+# ------------------------------------------------------------------ refused up front
+@pytest.mark.parametrize("solver", [solvers.RK4(), solvers.DoPri5()], ids=["rk4", "dopri5"])
+def test_a_run_known_to_be_too_long_is_refused_with_the_estimate(solver):
+    slow = BASE.replace(speed_rpm=1e-4)
+    per = P.least_steps_per_cycle(slow, make_model("nltv", None), solver)
+    with pytest.raises(ParameterError) as exc:
+        gd.simulate(slow, cycles=300, solver=solver)  # hours of CPU time
+    msg = str(exc.value)
+    assert exc.value.field == "cycles"
+    assert f"at most {int(P.MAX_STEPS // per)}" in msg
+    assert f"{300 * per:.2g}" in msg and "1e+10" in msg
+    assert "fewer cycles" in msg and "speed_rpm" in msg
+    # one cycle alone is too long: the speed is named
+    slower = BASE.replace(speed_rpm=1e-6)
+    with pytest.raises(ParameterError) as exc:
+        gd.simulate(slower, cycles=1, solver=solver)
+    assert exc.value.field == "GearPair.speed_rpm" and "higher speed_rpm" in str(exc.value)
+    # in a batch the worst pair is named; below the limit nothing is refused
+    with pytest.raises(ParameterError, match=r"pairs\[1\]"):
+        gd.simulate_many([BASE, slow], cycles=300, solver=solver)
+    P.check_cost([slow], make_model("nltv", None), solver, int(P.MAX_STEPS // per))
+
+
+def test_the_steps_per_cycle_grow_like_the_natural_over_the_mesh_frequency():
+    model = make_model("nltv", None)
+    for solver in (solvers.RK4(), solvers.DoPri5()):
+        fast = P.least_steps_per_cycle(BASE.replace(speed_rpm=500.0), model, solver)
+        slow = P.least_steps_per_cycle(BASE.replace(speed_rpm=5.0), model, solver)
+        assert 90 < slow / fast <= 101
+    # RK4: the count is its schedule's, which the kernel takes
+    tr = gd.simulate(BASE.replace(speed_rpm=50.0), cycles=2, solver=solvers.RK4(),
+                     model="ltv", record=solvers.Record(samples_per_cycle=0))  # fmt: skip
+    per = P.least_steps_per_cycle(BASE.replace(speed_rpm=50.0), make_model("ltv", None),
+                                  solvers.RK4())  # fmt: skip
+    assert tr.steps == 2 * per
+
+
+# ------------------------------------------------------------------ the step budget
+def test_the_default_step_budget_follows_the_speed():
+    model = make_model("nltv", None)
+    spec = RunSpec(model, solvers.DoPri5(), None, solvers.Record(samples_per_cycle=0), 300)
+    pairs = [BASE.replace(speed_rpm=v) for v in (500.0, 5.0, 0.05)]
+    budget = P.pack(pairs, spec, None).IP[:, K.Q_MAXSTEPS]
+    assert budget[1] / budget[0] == pytest.approx(100.0, rel=0.05)
+    assert budget[2] / budget[1] == pytest.approx(100.0, rel=0.05)
+    # the slowest needs more than the old fixed budget (5e7) and gets it, with room
+    least = P.least_steps_per_cycle(pairs[2], model, solvers.DoPri5()) * 300
+    assert least > 5e7 and budget[2] > 10 * least
+    # an explicit budget is kept; RK4 has none
+    spec = RunSpec(model, solvers.DoPri5(max_steps=1234), None, solvers.Record(), 300)
+    assert (P.pack(pairs, spec, None).IP[:, K.Q_MAXSTEPS] == 1234).all()
+
+
+def test_the_step_budget_message_says_what_to_do():
+    pair = BASE.replace(friction=friction.Coulomb(0.1))
+    tr = gd.simulate(pair, cycles=5, solver=solvers.DoPri5(max_steps=100))
+    assert tr.status is Status.FAILED
+    msg = tr.message
+    assert "step budget of 100 steps" in msg and "DoPri5.max_steps" in msg
+    assert "fewer cycles" in msg and "higher speed_rpm" in msg and "DoPri5(max_steps=" in msg
+    assert "tighten" not in msg and "tighten" not in Status.FAILED.hint
+    # the default budget does not stop a slow run for being slow
+    slow = gd.simulate(BASE.replace(speed_rpm=0.5), cycles=2,
+                       record=solvers.Record(samples_per_cycle=0))  # fmt: skip
+    assert slow.status is Status.OK
+
+
+def test_rk4_tabulates_only_a_bounded_table():
+    model = make_model("nltv", None)
+    spec = RunSpec(model, solvers.RK4(), None, solvers.Record(samples_per_cycle=0), 1)
+    pairs = [BASE, BASE.replace(speed_rpm=0.5)]
+    b = P.pack(pairs, spec, None)
+    assert b.steps_per_cycle[0] <= P.TABLE_MAX_STEPS < b.steps_per_cycle[1]
+    assert list(b.IP[:, K.Q_TAB]) == [1, 0]
+    # the same numbers either way (the table holds what the stages compute)
+    full = gd.simulate(pairs[1], cycles=1, solver=solvers.RK4(tabulate=False))
+    auto = gd.simulate(pairs[1], cycles=1, solver=solvers.RK4())
+    np.testing.assert_array_equal(full.final_state, auto.final_state)
+
+
+def test_sweep_points_too_long_fail_with_the_reason():
+    """In a sweep, a point refused up front is a failed point with the estimate, not a
+    sweep that runs for days."""
+    nltv = analyses.NLTV(cycles=300, solver=solvers.RK4(), steady_state=False)
+    ds = gd.sweep(BASE, [nltv], progress=False, speed_rpm=[6000.0, 1e-4])
+    assert list(ds["status_nltv"].values) == ["ok", "failed"]

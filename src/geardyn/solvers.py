@@ -121,21 +121,27 @@ class DoPri5(Solver):
         Relative tolerance, in [1e-14, 1e-1] (default 1e-8).
     atol : float
         Absolute tolerance on the transmission error, m, > 0 (default 1e-14).
-    max_steps : int
-        Step budget per trajectory (default 50 000 000); beyond it the run stops with
-        status "failed".
+    max_steps : int or None
+        Step budget per trajectory (>= 1); beyond it the run stops with status "failed".
+        None (default): 10 times the steps the run is expected to take, at least 100 000.
+        The steps per mesh cycle grow like ``f_n / f_mesh`` (``omega_max t_c``, about
+        ``0.3 rtol**-0.2`` steps per radian), so the default budget follows the speed:
+        a slow run is not stopped for being slow.
     """
 
     rtol: float = 1e-8
     atol: float = 1e-14
-    max_steps: int = 50_000_000
+    max_steps: int | None = None
     scheme: ClassVar[Scheme] = Scheme.DOPRI5
     name: ClassVar[str] = Scheme.DOPRI5.label
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rtol", check_real("DoPri5.rtol", self.rtol, lo=1e-14, hi=0.1))
         object.__setattr__(self, "atol", check_real("DoPri5.atol", self.atol, lo=0.0, lo_open=True))
-        object.__setattr__(self, "max_steps", check_int("DoPri5.max_steps", self.max_steps, lo=1))
+        if self.max_steps is not None:
+            object.__setattr__(
+                self, "max_steps", check_int("DoPri5.max_steps", self.max_steps, lo=1)
+            )
 
 
 #: The solvers by name ("rk4", "dopri5"): the one list of solver names (command line,

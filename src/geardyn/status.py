@@ -54,5 +54,5 @@ _HINTS = {
     Status.NOT_CONVERGED: "raise the cycle budget or loosen the steady-state tolerance",
     Status.UNSTABLE: "a Floquet multiplier lies outside the unit circle; the periodic "
     "response is not what a simulation would settle to",
-    Status.FAILED: "the solver broke down; tighten the step size or report a bug",
+    Status.FAILED: "the solver broke down; the run's message says what to try",
 }

@@ -15,7 +15,7 @@ from ..codes import FrictionCode, RigidBodyCode, StepGrading, StiffnessForm
 from ..errors import ParameterError
 from ..friction import Arctan, Coulomb, FrictionLaw, KelleyLemanski, NoFriction
 from ..models import NLTV, Filter, Ground, Model, Project, butterworth_coefficients
-from ..solvers import RK4, DoPri5
+from ..solvers import RK4, DoPri5, Solver
 from ..stiffness import FourierSeries, Rectangular, Sampled
 from . import kernels as K
 from .spec import RunSpec
@@ -25,10 +25,27 @@ _FRICTION_TYPES = (NoFriction, Coulomb, Arctan, KelleyLemanski)
 _DISCONTINUOUS = (FrictionCode.COULOMB, FrictionCode.KELLEY_LEMANSKI)
 #: default divergence threshold, in static deflection scales (see :func:`divergence_threshold`)
 DIVERGENCE_SCALES = 1e3
+
+#: largest number of steps one trajectory may be expected to take (at least, see
+#: :func:`least_steps_per_cycle`); a run above it is refused before any work: at the
+#: 0.3-1 us a step costs, it would take hours of CPU time per point
+MAX_STEPS = 1e10
 #: RK4 tabulates the phase-only coefficients (``RK4.tabulate``) for at most this many
 #: steps per mesh cycle (336 bytes a step: 34 MB per running trajectory); above it every
 #: stage is evaluated in full, which gives the same numbers
 TABLE_MAX_STEPS = 100_000
+#: DoPri5's step is limited by its accuracy to about ``0.3 rtol**-0.2`` steps per radian of
+#: ``omega_max t`` (0.16-0.29 rtol**-0.2 measured from 500 to 12 000 rpm, rtol 1e-6 to
+#: 1e-14) and by its stability to at least ``1 / 3.3`` (the stability limit of the explicit
+#: scheme, ``h omega_max <= 3.3``, which it rides at low speed once the transients
+#: have decayed: 0.46 steps per radian measured at 0.05 rpm)
+DOPRI5_ACCURACY_STEPS = 0.3
+DOPRI5_STABILITY = 3.3
+#: the default step budget of DoPri5 (``max_steps=None``): this many times the steps a
+#: run is expected to take (its cycles times :data:`DOPRI5_ACCURACY_STEPS`-based steps
+#: per cycle), and at least :data:`BUDGET_MIN`
+BUDGET_FACTOR = 10.0
+BUDGET_MIN = 100_000
 
 
 @dataclass
@@ -43,6 +60,9 @@ class Batch:
     FP: np.ndarray
     FLT: np.ndarray
     X0: np.ndarray
+    #: steps per mesh cycle each trajectory is expected to take (RK4: its schedule;
+    #: DoPri5: the accuracy estimate of :func:`dopri5_steps_per_cycle`)
+    steps_per_cycle: np.ndarray
     cycles: int
     samples_per_cycle: int
     record_cycles: int
@@ -164,6 +184,87 @@ def transition_time(pair: GearPair) -> float:
     return law.v0 / rate
 
 
+def dopri5_steps_per_cycle(nseg: int, wmax: float, tc: float, rtol: float) -> tuple[float, float]:
+    """(expected, least) DoPri5 steps in one mesh cycle.
+
+    Parameters
+    ----------
+    nseg : int
+        Segments of the mesh cycle (every breakpoint ends a step).
+    wmax : float
+        Largest rate of the equations, rad/s (:func:`omega_max`).
+    tc : float
+        Mesh period, s.
+    rtol : float
+        ``DoPri5.rtol``.
+
+    The steps per cycle grow like ``omega_max t_c``, i.e. like ``f_n / f_mesh`` at low
+    speed: expected ``nseg + 0.3 rtol**-0.2 omega_max t_c`` (the accuracy limit), at least
+    ``nseg + omega_max t_c / 3.3`` (the stability limit; see :data:`DOPRI5_STABILITY`).
+    """
+    radians = wmax * tc
+    expected = nseg + DOPRI5_ACCURACY_STEPS * rtol**-0.2 * radians
+    return expected, nseg + radians / DOPRI5_STABILITY
+
+
+def least_steps_per_cycle(pair: GearPair, model: Model, solver: Solver) -> float:
+    """Steps per mesh cycle a run of ``pair`` takes at least (events not counted).
+
+    RK4: the steps of its schedule (exact). DoPri5: the stability limit of
+    :func:`dopri5_steps_per_cycle`. Both grow like ``f_n / f_mesh`` at low speed.
+    """
+    cyc = MeshCycle(pair)
+    knots = np.r_[np.asarray(cyc.breakpoints), 1.0]
+    wmax = omega_max(pair, model)
+    if isinstance(solver, RK4):
+        seg = np.zeros((knots.size - 1, K.NSF))
+        _rk4_schedule(seg, pair, cyc, model, solver, knots[:-1], knots[1:], wmax)
+        return float(seg[:, K.F_M].sum())
+    return dopri5_steps_per_cycle(knots.size - 1, wmax, cyc.t_c, solver.rtol)[1]
+
+
+def check_cost(pairs: Sequence[GearPair], model: Model, solver: Solver, cycles: int) -> None:
+    """Refuse, before any work, a run a trajectory of which needs more than :data:`MAX_STEPS`.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``cycles`` (with the largest budget allowed) or, if one cycle is already
+        too much, ``GearPair.speed_rpm``; with the estimate and what to do.
+    """
+    worst, wi, wper = 0.0, 0, 0.0
+    for i, pair in enumerate(pairs):
+        per = least_steps_per_cycle(pair, model, solver)
+        if per * cycles > worst:
+            worst, wi, wper = per * cycles, i, per
+    if worst <= MAX_STEPS:
+        return
+    pair = pairs[wi]
+    which = f" (pairs[{wi}])" if len(pairs) > 1 else ""
+    ratio = omega_max(pair, model) / (2.0 * math.pi * pair.mesh_frequency_hz)
+    why = (
+        f"the run would take at least {worst:.2g} {solver.name} steps per point, above the "
+        f"limit of {MAX_STEPS:.0e} (hours of CPU time): {wper:.2g} steps per mesh cycle, "
+        f"since the step follows the fastest rate of the equations, {ratio:.2g} times "
+        "the mesh frequency"
+    )
+    most = math.floor(MAX_STEPS / wper)
+    if most >= 1:
+        raise ParameterError(
+            "cycles",
+            cycles,
+            f"at most {most} at GearPair.speed_rpm = {pair.speed_rpm:g}{which}",
+            f"{why}; run fewer cycles or a higher speed_rpm",
+        )
+    raise ParameterError(
+        "GearPair.speed_rpm",
+        pair.speed_rpm,
+        f"above about {pair.speed_rpm * worst / MAX_STEPS:.2g} rpm for {cycles} "
+        f"cycle{'s' if cycles > 1 else ''}{which}",
+        f"{why}; even one cycle is too long: run at a higher speed_rpm",
+    )
+
+
 def _rk4_schedule(seg, pair, cyc, model, solver, t0, t1, wmax) -> None:
     """Steps per segment of the RK4 solver (fields F_M, F_MU, F_GR, F_HG).
 
@@ -241,6 +342,7 @@ def pack(
     FP = np.zeros((n, 6))
     FLT = np.zeros((n, 8))
     X0 = np.zeros((n, nx))
+    spc = np.zeros(n)
     beta = butterworth_coefficients(ford) if ford else ()
 
     for k, (pair, cyc) in enumerate(zip(pairs, cycs, strict=True)):
@@ -266,6 +368,9 @@ def pack(
         wmax = omega_max(pair, model)
         if isinstance(solver, RK4):
             _rk4_schedule(SEG[k, :ns], pair, cyc, model, solver, t0, t1, wmax)
+            spc[k] = SEG[k, :ns, K.F_M].sum()
+        else:
+            spc[k] = dopri5_steps_per_cycle(ns, wmax, tc, solver.rtol)[0]
         KF[k, : cf.size] = cf
         te = pair.static_te
         if te.is_zero:
@@ -321,10 +426,9 @@ def pack(
         IP[k, K.Q_NSEG] = ns
         IP[k, K.Q_FORD] = ford
         IP[k, K.Q_NX] = nx
-        IP[k, K.Q_MAXSTEPS] = solver.max_steps if isinstance(solver, DoPri5) else 0
         IP[k, K.Q_DISC] = 1 if (is_nltv and fcode in _DISCONTINUOUS) else 0
-        tab = isinstance(solver, RK4) and solver.tabulate
-        IP[k, K.Q_TAB] = 1 if tab and SEG[k, :ns, K.F_M].sum() <= TABLE_MAX_STEPS else 0
+        tab = isinstance(solver, RK4) and solver.tabulate and spc[k] <= TABLE_MAX_STEPS
+        IP[k, K.Q_TAB] = 1 if tab else 0
 
         thg0 = 0.0
         if isinstance(rb, Ground):
@@ -354,6 +458,7 @@ def pack(
         FP=FP,
         FLT=FLT,
         X0=X0,
+        steps_per_cycle=spc,
         cycles=cycles,
         samples_per_cycle=0,
         record_cycles=0,
@@ -364,7 +469,7 @@ def pack(
 
 def with_control(batch: Batch, spec: RunSpec) -> Batch:
     """The batch with the run-control fields of ``spec`` set: cycle budget, steady-state
-    test, record.
+    test, record, and the DoPri5 step budget (:func:`step_budget`).
 
     Everything else (the pairs, the model, the solver, the step schedule) is kept, so one
     packed batch can be run again with other budgets or starts.
@@ -380,6 +485,7 @@ def with_control(batch: Batch, spec: RunSpec) -> Batch:
     IP[:, K.Q_RS] = record.samples_per_cycle if rc else 0
     IP[:, K.Q_RC] = rc
     IP[:, K.Q_MAXEV] = record.events
+    IP[:, K.Q_MAXSTEPS] = step_budget(spec.solver, cycles, batch.steps_per_cycle)
     P[:, K.P_SSRTOL] = 0.0 if steady is None else steady.rtol
     P[:, K.P_SSATOL] = 0.0 if steady is None else steady.atol
     return dataclasses.replace(
@@ -393,8 +499,28 @@ def with_control(batch: Batch, spec: RunSpec) -> Batch:
     )
 
 
+def step_budget(solver: Solver, cycles: int, steps_per_cycle: np.ndarray) -> np.ndarray:
+    """DoPri5's step budget per trajectory (0 for RK4, which has none).
+
+    ``DoPri5.max_steps`` if given; by default :data:`BUDGET_FACTOR` (10) times the steps
+    expected (``cycles`` times ``steps_per_cycle``, which grows like ``f_n / f_mesh``), at
+    least :data:`BUDGET_MIN`.
+    """
+    if not isinstance(solver, DoPri5):
+        return np.zeros(steps_per_cycle.shape, dtype=np.int64)
+    if solver.max_steps is not None:
+        return np.full(steps_per_cycle.shape, solver.max_steps, dtype=np.int64)
+    budget = np.ceil(BUDGET_FACTOR * cycles * steps_per_cycle)
+    return np.clip(budget, BUDGET_MIN, 2.0**62).astype(np.int64)
+
+
 __all__ = [
     "Batch",
+    "MAX_STEPS",
+    "check_cost",
+    "least_steps_per_cycle",
+    "dopri5_steps_per_cycle",
+    "step_budget",
     "pack",
     "with_control",
     "friction_code",

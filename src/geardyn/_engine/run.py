@@ -43,11 +43,13 @@ from .pack import Batch, pack
 from .spec import RunSpec
 from .trajectory import Trajectory
 
+#: what went wrong and what to do, per failure (the step budget has its own message)
 _FAIL = {
-    FailureCode.STEP_UNDERFLOW: "the adaptive step fell below 1e-14 t_c",
-    FailureCode.STEP_BUDGET: "the step budget (DoPri5.max_steps) was exhausted",
-    FailureCode.EVENT_STORM: "more than 64 friction events within one step (chattering)",
-    FailureCode.NON_FINITE: "non-finite numbers",
+    FailureCode.STEP_UNDERFLOW: "the adaptive step fell below 1e-14 t_c; loosen "
+    "DoPri5(rtol=..., atol=...) or use RK4(), and report it if that does not help",
+    FailureCode.EVENT_STORM: "more than 64 friction events within one step (chattering); "
+    "a smooth law (friction.Arctan) avoids it; please report it",
+    FailureCode.NON_FINITE: "non-finite numbers; please report it",
     FailureCode.INTERRUPTED: "interrupted",
 }
 
@@ -285,7 +287,7 @@ def execute(
     ]
 
 
-def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int) -> str:
+def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int, solver) -> str:
     if status == Status.OK:
         per = int(oi[K.O_PERIOD])
         if per:
@@ -300,8 +302,20 @@ def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int) ->
         )
     if status == Status.NOT_CONVERGED:
         return f"no steady state within {ncyc} cycles; " + status.hint
-    detail = _FAIL.get(int(oi[K.O_FAIL]), "unknown failure")
-    return f"failed in cycle {ncyc + 1}: {detail}; " + status.hint
+    code = int(oi[K.O_FAIL])
+    if code == FailureCode.STEP_BUDGET:
+        budget = int(batch.IP[k, K.Q_MAXSTEPS])
+        whose = "DoPri5.max_steps" if getattr(solver, "max_steps", None) else "the default"
+        took = int(oi[K.O_STEPS]) / (ncyc + 1)
+        return (
+            f"failed in cycle {ncyc + 1}: DoPri5 used up its step budget of {budget} steps "
+            f"({whose}; about {took:.2g} steps per mesh cycle taken, "
+            f"{batch.steps_per_cycle[k]:.2g} expected); run fewer cycles or at a higher "
+            "speed_rpm (the steps per mesh cycle grow like f_n / f_mesh), or give "
+            "DoPri5(max_steps=...) a larger budget"
+        )
+    detail = _FAIL.get(code, "unknown failure; please report it")
+    return f"failed in cycle {ncyc + 1}: {detail}"
 
 
 def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings) -> Trajectory:
@@ -346,7 +360,7 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         model=model,
         solver=solver,
         status=status,
-        message=_message(status, o, batch, k, ncyc),
+        message=_message(status, o, batch, k, ncyc, solver),
         cycles=ncyc,
         time=time,
         phase=phase,

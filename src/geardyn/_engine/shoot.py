@@ -25,7 +25,7 @@ from .._model.pair import GearPair
 from ..codes import StatusCode
 from ..solvers import Record, Solver
 from . import kernels as K
-from .pack import Batch, pack, with_control
+from .pack import Batch, check_cost, pack, with_control
 from .run import call_kernel, execute
 from .spec import RunSpec
 from .trajectory import Trajectory
@@ -40,7 +40,10 @@ def _one_cycle(
     """
     sub = dataclasses.replace(
         batch,
-        **{f: getattr(batch, f)[idx] for f in ("P", "IP", "SEG", "KF", "EF", "FP", "FLT")},
+        **{
+            f: getattr(batch, f)[idx]
+            for f in ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
+        },  # fmt: skip
         X0=batch.X0[idx].copy(),
     )
     sub.X0[:, :2] = x
@@ -80,6 +83,7 @@ def periodic_runs(
     pairs = list(pairs)
     n = len(pairs)
     solver = spec.solver
+    check_cost(pairs, spec.model, solver, spec.cycles)
     batch = pack(pairs, spec.with_control(None, Record(samples_per_cycle=0), 1), initial)
     dref = batch.P[:, K.P_DREF]
     vref = batch.P[:, K.P_VREF] * dref

@@ -78,7 +78,13 @@ def simulate(
     Raises
     ------
     ParameterError
-        For invalid arguments (naming the argument), before any work starts.
+        For invalid arguments (naming the argument), before any work starts; also for a
+        run that would take more than 1e10 steps (``cycles`` times the steps per mesh
+        cycle, which grow like ``f_n / f_mesh`` at low speed), naming ``cycles`` or
+        ``GearPair.speed_rpm`` with the estimate.
+    KeyboardInterrupt
+        On Ctrl-C: the compiled run stops within a few thousand steps (a millisecond or
+        so) and nothing is returned.
     """
     if not isinstance(pair, GearPair):
         raise ParameterError("pair", pair, "a geardyn.GearPair")
@@ -162,6 +168,9 @@ def simulate_many(
             )
     init = _initial(initial, len(pairs))
     _check_memory(len(pairs), cycles, record)
+    from .pack import check_cost
+
+    check_cost(pairs, mdl, solver, cycles)
 
     from .run import run
     from .spec import RunSpec
