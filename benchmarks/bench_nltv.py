@@ -93,9 +93,7 @@ def scipy_rhs_factory(p):
 
 
 def scipy_point(p, rtol=1e-6):
-    d0 = (p.normal_load + gd._engine.pack._mean_friction_term(gd.mesh_cycle(p))) / (
-        p.mean_stiffness
-    )
+    d0 = gd.mesh_cycle(p).static_deflection()  # the engine's static start
     tc = p.mesh_period
     wn = 2 * math.pi * p.natural_frequency_hz
     t_eval = np.linspace((CYCLES - 1) * tc, CYCLES * tc, 2001)
