@@ -40,6 +40,7 @@ FROZEN = {
         "EXCEPTION": 6,
         "INVALID_PAIR": 7,
         "UNSPECIFIED": 8,
+        "INTERRUPTED": 9,
     },
     codes.FloquetKind: {
         "STABLE": 0,

@@ -272,7 +272,7 @@ def test_a_failing_run_records_its_reason_code_and_message(baseline, tmp_path):
     assert (ds.reason_ltv == "step_budget").all() and (ds.reason == "step_budget").all()
     assert ds.p2p_ltv.isnull().all()
     (msg,) = __import__("json").loads(ds.attrs["block_failures"]).values()
-    assert msg.startswith("ltv: failed in cycle 1: the step budget")
+    assert msg.startswith("ltv: failed in cycle 1: DoPri5 used up its step budget")
 
 
 def test_a_diverged_point_has_no_results_in_a_store(baseline, tmp_path):

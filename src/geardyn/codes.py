@@ -166,6 +166,9 @@ class FailureCode(Code):
     INVALID_PAIR = 7
     #: the analysis reported "failed" without a reason
     UNSPECIFIED = 8
+    #: stopped by an interrupt (Ctrl-C) or because the calling thread raised; geardyn then
+    #: raises ``KeyboardInterrupt`` rather than returning the run
+    INTERRUPTED = 9
 
 
 class FloquetKind(Code):

@@ -25,8 +25,8 @@ from .._model.pair import GearPair
 from ..codes import StatusCode
 from ..solvers import Record, Solver
 from . import kernels as K
-from .pack import Batch, pack, with_control
-from .run import execute
+from .pack import Batch, check_cost, pack, with_control
+from .run import call_kernel, execute
 from .spec import RunSpec
 from .trajectory import Trajectory
 
@@ -40,13 +40,16 @@ def _one_cycle(
     """
     sub = dataclasses.replace(
         batch,
-        **{f: getattr(batch, f)[idx] for f in ("P", "IP", "SEG", "KF", "EF", "FP", "FLT")},
+        **{
+            f: getattr(batch, f)[idx]
+            for f in ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
+        },  # fmt: skip
         X0=batch.X0[idx].copy(),
     )
     sub.X0[:, :2] = x
-    oi, cmax, cmin, rec, evr, xf = sub.outputs()
-    K.run_batch(int(solver.scheme), sub.P, sub.IP, sub.SEG, sub.KF, sub.EF, sub.FP, sub.FLT, sub.X0,
-                oi, cmax, cmin, rec, evr, xf)  # fmt: skip
+    outputs = sub.outputs()
+    oi, xf = outputs[0], outputs[-1]
+    call_kernel(int(solver.scheme), sub.arrays() + outputs, None)
     return xf[:, :2].copy(), oi[:, K.O_STATUS].copy()
 
 
@@ -80,6 +83,7 @@ def periodic_runs(
     pairs = list(pairs)
     n = len(pairs)
     solver = spec.solver
+    check_cost(pairs, spec.model, solver, spec.cycles)
     batch = pack(pairs, spec.with_control(None, Record(samples_per_cycle=0), 1), initial)
     dref = batch.P[:, K.P_DREF]
     vref = batch.P[:, K.P_VREF] * dref
