@@ -11,8 +11,10 @@ import functools
 import inspect
 import math
 import os
+import re
 from collections.abc import Callable, Mapping
 from numbers import Integral, Real
+from pathlib import Path
 from typing import Any, TypeVar
 
 __all__ = ["GeardynError", "ParameterError", "ConfigError"]
@@ -25,6 +27,9 @@ class GeardynError(Exception):
 class ParameterError(GeardynError, ValueError):
     """A parameter is missing, of the wrong type, or outside its allowed range.
 
+    The message is one line: a value whose ``repr`` spans lines (an array) is shown on
+    one, and a very long one is shortened in the middle.
+
     Attributes
     ----------
     field : str
@@ -33,20 +38,84 @@ class ParameterError(GeardynError, ValueError):
         The rejected value.
     allowed : str
         Human-readable description of the allowed values, e.g. ``"[1, 2]"``.
+    hint : str
+        Why, or what to do instead ("" if nothing to add).
     """
 
     def __init__(self, field: str, value: object, allowed: str, hint: str = "") -> None:
         self.field = field
         self.value = value
         self.allowed = allowed
-        msg = f"{field} = {value!r} is not allowed: must be {allowed}"
+        self.hint = hint
+        msg = f"{field} = {_shown(value)} is not allowed: must be {allowed}"
         if hint:
             msg += f" ({hint})"
-        super().__init__(msg)
+        super().__init__(" ".join(msg.split()) if "\n" in msg else msg)
 
 
 class ConfigError(ParameterError):
-    """A configuration file (TOML) has an unknown key or a bad value."""
+    """A configuration file (TOML) has an unknown key or a bad value, or cannot be read."""
+
+
+_SHOWN_MAX = 240
+
+
+def _shown(value: object) -> str:
+    """``repr(value)`` on one line, at most about :data:`_SHOWN_MAX` characters."""
+    text = repr(value)
+    if "\n" in text:
+        text = " ".join(text.split())
+    if len(text) > _SHOWN_MAX:
+        text = f"{text[: _SHOWN_MAX - 60]} ... {text[-40:]}"
+    return text
+
+
+def readdress(exc: ParameterError, prefix: str, cls: type[ParameterError] | None = None):
+    """``exc`` with its field named from ``prefix``: a field that opens with a class name
+    (``Coulomb.mu0``, ``GearPair.torque``) becomes ``prefix.mu0``; a field that already
+    opens with ``prefix`` stays; any other becomes ``prefix: field``. Returns an error of
+    class ``cls`` (default: that of ``exc``), to raise ``from None``."""
+    field = exc.field
+    head, dot, rest = field.partition(".")
+    if field == prefix or field.startswith((prefix + ".", prefix + ":", prefix + " ")):
+        pass
+    elif dot and head.isidentifier() and head[:1].isupper():
+        field = f"{prefix}.{rest}"
+    else:
+        field = f"{prefix}: {field}"
+    return (cls or type(exc))(field, exc.value, exc.allowed, exc.hint)
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """The table of a TOML file; a file that cannot be read, is not UTF-8 text or is not
+    valid TOML raises :class:`ConfigError` naming the file (and the line)."""
+    import tomllib
+
+    allowed = "a readable TOML file (UTF-8 text)"
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ConfigError(str(path), str(path), allowed, exc.strerror or str(exc)) from None
+    try:
+        text = raw.decode("utf-8-sig")  # a byte-order mark is allowed
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(str(path), raw[exc.start : exc.end], allowed,
+                          f"line {line} holds bytes that are not UTF-8") from None  # fmt: skip
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(path), _bad_line(text, str(exc)), "valid TOML", str(exc)) from None
+
+
+def _bad_line(text: str, message: str) -> str:
+    """The line a TOML parser's message points at (``at line N``; the last line at the end
+    of the document)."""
+    lines = text.splitlines()
+    found = re.search(r"at line (\d+)", message)
+    if found and 0 < int(found.group(1)) <= len(lines):
+        return lines[int(found.group(1)) - 1].strip()
+    return next((ln.strip() for ln in reversed(lines) if ln.strip()), "")
 
 
 # ---------------------------------------------------------------------------
@@ -147,7 +216,10 @@ def from_registry(spec: Any, registry: Mapping[str, type], base: type, field: st
         opts = {k: v for k, v in spec.items() if k != "name"}
         check_keys(f"{field}.{{key}}", opts, [f.name for f in dataclasses.fields(cls)],
                    f"an option of {cls.__name__}")  # fmt: skip
-        return cls(**opts)
+        try:
+            return cls(**opts)
+        except ParameterError as exc:  # Filter.order -> NLTV.rigid_body.order
+            raise readdress(exc, field) from None
     raise ParameterError(
         field, spec, f"a {base.__name__} object, one of {sorted(registry)} or a table with name"
     )
@@ -158,15 +230,17 @@ def reject_unknown(func: str, unknown: dict[str, object], allowed) -> None:
     check_keys(f"{func}({{key}}=...)", unknown, allowed, "one of the keywords")
 
 
-def check_int(field: str, value: object, *, lo: int) -> int:
-    """Return ``int(value)`` if it is an integer >= ``lo``."""
-    allowed = f"an integer >= {lo}"
+def check_int(field: str, value: object, *, lo: int, hi: int | None = None) -> int:
+    """Return ``int(value)`` if it is an integer in ``[lo, hi]`` (``hi`` None: no upper
+    bound). A float is accepted only if it is integral (``5.0``, not ``2.7``); a bool or a
+    string never."""
+    allowed = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
     if isinstance(value, bool) or not isinstance(value, Integral | Real):
         raise ParameterError(field, value, allowed, "not an integer")
     if not isinstance(value, Integral) and not float(value).is_integer():
         raise ParameterError(field, value, allowed, "not an integer")
     n = int(value)
-    if n < lo:
+    if n < lo or (hi is not None and n > hi):
         raise ParameterError(field, value, allowed)
     return n
 

@@ -21,7 +21,14 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from .codes import Scheme
-from .errors import ParameterError, check_int, check_keys, check_real, from_registry
+from .errors import (
+    ParameterError,
+    check_int,
+    check_keys,
+    check_real,
+    from_registry,
+    readdress,
+)
 
 __all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS", "make_solver"]
 
@@ -248,7 +255,10 @@ def build_options(cls: type, options: Mapping[str, Any], field: str) -> Any:
     """``cls(**options)``, with an unknown option reported as a :class:`ParameterError`."""
     check_keys(f"{field}.{{key}}", options, [f.name for f in dataclasses.fields(cls)],
                f"an option of {cls.__name__}")  # fmt: skip
-    return cls(**options)
+    try:
+        return cls(**options)
+    except ParameterError as exc:  # SteadyState.rtol -> LTV.steady_state.rtol
+        raise readdress(exc, field) from None
 
 
 def make_solver(spec: Solver | str | Mapping[str, Any], *, field: str = "solver") -> Solver:

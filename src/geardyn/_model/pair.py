@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,7 +13,15 @@ import numpy as np
 
 from .. import friction as _friction
 from .. import stiffness as _stiffness
-from ..errors import ConfigError, ParameterError, check_int, check_keys, check_real
+from ..errors import (
+    ConfigError,
+    ParameterError,
+    check_int,
+    check_keys,
+    check_real,
+    read_toml,
+    readdress,
+)
 from ..friction import Coulomb, FrictionLaw
 from ..stiffness import Rectangular, StiffnessModel
 from .transmission_error import StaticTE
@@ -461,8 +468,22 @@ class GearPair:
         The optional key ``preset = "vaishya_singh_2001"`` starts from that preset;
         the other keys then override its fields. Tables ``stiffness``, ``friction``
         and ``static_te`` describe the sub-models (``model = ...``, ``law = ...``).
-        Unknown keys raise :class:`ConfigError` naming the key.
+
+        Parameters
+        ----------
+        data : dict
+            The fields, as plain data.
+        where : str
+            Name of ``data`` in error messages (``"pair.toml"``, ``"sweep.toml.pair"``).
+
+        Raises
+        ------
+        ConfigError
+            For an unknown key, a missing field or a bad value, naming the key from
+            ``where`` (``pair.toml.friction.mu0``).
         """
+        if not isinstance(data, dict):
+            raise ConfigError(where, data, "a table of GearPair fields")
         data = dict(data)
         names = [f.name for f in dataclasses.fields(cls) if f.name != "_derived"]
         preset = data.pop("preset", None)
@@ -471,45 +492,62 @@ class GearPair:
                 raise ConfigError(
                     f"{where}.{key}", data[key], f"a GearPair field or 'preset': {names}"
                 )
-        if "stiffness" in data:
-            data["stiffness"] = _stiffness.from_dict(
-                _table(data, "stiffness", where), where=f"{where}.stiffness"
-            )
-        if "friction" in data:
-            data["friction"] = _friction.from_dict(
-                _table(data, "friction", where), where=f"{where}.friction"
-            )
-        if "static_te" in data:
-            data["static_te"] = StaticTE.from_dict(
-                _table(data, "static_te", where), where=f"{where}.static_te"
-            )
-        if preset is None:
-            return cls(**data)
-        if preset != "vaishya_singh_2001":
+        subs = {"stiffness": _stiffness.from_dict, "friction": _friction.from_dict,
+                "static_te": StaticTE.from_dict}  # fmt: skip
+        for key, build in subs.items():
+            if key in data:
+                try:
+                    data[key] = build(_table(data, key, where), where=f"{where}.{key}")
+                except ParameterError as exc:  # Coulomb.mu0 -> pair.toml.friction.mu0
+                    raise readdress(exc, f"{where}.{key}", ConfigError) from None
+        if preset is not None and preset != "vaishya_singh_2001":
             raise ConfigError(f"{where}.preset", preset, "'vaishya_singh_2001'")
-        return cls.vaishya_singh_2001().replace(**data)
+        if preset is None:
+            for key in ("teeth_pinion", "teeth_gear", "torque", "speed_rpm"):
+                if key not in data:
+                    raise ConfigError(
+                        f"{where}.{key}", None, "given: teeth_pinion, teeth_gear, torque and "
+                        "speed_rpm are required", 'or start from preset = "vaishya_singh_2001"'
+                    )  # fmt: skip
+        try:
+            if preset is None:
+                return cls(**data)
+            return cls.vaishya_singh_2001().replace(**data)
+        except ParameterError as exc:  # GearPair.torque -> pair.toml.torque
+            raise readdress(exc, where, ConfigError) from None
 
     @classmethod
     def from_toml(cls, path: str | Path, *, table: str | None = None) -> GearPair:
-        """Read a pair from a TOML file (the whole file, or one of its tables)."""
+        """Read a pair from a TOML file (the whole file, or one of its tables).
+
+        Parameters
+        ----------
+        path : path
+            The TOML file (UTF-8), with the keys of :meth:`from_dict`.
+        table : str, optional
+            Read the pair from this table of the file (``[name]``).
+
+        Raises
+        ------
+        ConfigError
+            If the file cannot be read, is not UTF-8 or not valid TOML, has no table
+            ``table``, or describes no valid pair; the message names the file and the key.
+        """
         path = Path(path)
-        try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(str(path), None, "valid TOML", str(exc)) from None
+        data = read_toml(path)
         where = path.name
         if table is not None:
-            data = _table(data, table, where)
+            tables = sorted(k for k, v in data.items() if isinstance(v, dict))
+            if table not in tables:
+                raise ConfigError(
+                    f"{where} table",
+                    table,
+                    f"one of the tables of the file {tables}" if tables else "a table of "
+                    "the file (it has none: leave out the table to read the whole file)",
+                )  # fmt: skip
+            data = data[table]
             where = f"{where}:{table}"
-        try:
-            return cls.from_dict(data, where=where)
-        except ConfigError:
-            raise
-        except ParameterError as exc:
-            raise ConfigError(f"{where}: {exc.field}", exc.value, exc.allowed) from None
-        except TypeError as exc:
-            raise ConfigError(where, None, "a complete pair description", str(exc)) from None
+        return cls.from_dict(data, where=where)
 
 
 def _pos(name: str, value: Any) -> float:
