@@ -12,13 +12,17 @@ same blocks and the same batch computation, so they give identical numbers.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import itertools
 import json
 import math
+import os
+import sys
 import time
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
+from numbers import Integral
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -28,7 +32,7 @@ from numpy.typing import ArrayLike
 from .. import analyses as _analyses
 from .. import datasets
 from .._model.pair import GearPair
-from ..errors import ParameterError, check_int, check_memory, check_real
+from ..errors import GeardynError, ParameterError, check_int, check_memory, check_real
 from ..status import Status
 from . import store as _store
 from .grid import Grid
@@ -81,10 +85,14 @@ def sweep(
         computed. Without a store, results are kept in memory only. An existing folder
         that is not a geardyn store (and not empty) is refused, never written to.
     scheduler : None, "local", int, str or distributed.Client
-        ``None``: in process. ``"local"`` or an integer n: a ``dask.distributed``
-        LocalCluster with 2 (or n) single-threaded worker processes, started and
-        closed for this call. ``"tcp://host:port"``: an existing Dask scheduler.
-        A ``distributed.Client``: use it.
+        ``None``: in process. ``"local"`` or an integer n in ``[1, os.cpu_count()]``: a
+        ``dask.distributed`` LocalCluster on the loopback interface with 2 (or n)
+        single-threaded worker processes, started and closed for this call; from a
+        script, call ``sweep`` under ``if __name__ == "__main__":`` (the worker processes
+        import the script again; a call outside the guard is refused). ``"tcp://host:port"``:
+        an existing Dask scheduler, which must answer within :data:`CONNECT_TIMEOUT`
+        seconds. A scheduler can run code in this process (it sends pickled results):
+        connect only to a cluster you control. A ``distributed.Client``: use it.
     chunk_size : int
         Target number of points per block (>= 1).
     progress : bool
@@ -114,6 +122,14 @@ def sweep(
         (geardyn version, the pair, the analyses' settings). With a store, the attribute
         ``blocks_repaired`` counts the finished blocks this call found damaged and
         computed again (a :class:`RuntimeWarning` says so too).
+
+    Raises
+    ------
+    ParameterError
+        For a bad argument, before any work (and before a store is created); for a
+        scheduler address that does not answer.
+    GeardynError
+        If the local cluster does not start.
     """
     all_axes = dict(axes or {})
     for k, v in axis_values.items():
@@ -121,7 +137,11 @@ def sweep(
             raise ParameterError(f"sweep axis {k!r}", v, "given once (axes= or keyword)")
         all_axes[k] = v
     chunk_size = check_int("sweep(chunk_size)", chunk_size, lo=1)
-    for field, flag in (("overwrite", overwrite), ("force_resume", force_resume)):
+    for field, flag in (
+        ("progress", progress),
+        ("overwrite", overwrite),
+        ("force_resume", force_resume),
+    ):
         if not isinstance(flag, bool | np.bool_):
             raise ParameterError(f"sweep({field})", flag, "True or False")
     lock_timeout = check_real("sweep(lock_timeout)", lock_timeout, lo=0.0)
@@ -136,7 +156,7 @@ def sweep(
     _check_size(all_axes, objs)  # before the axes' values are validated one by one
     grid = Grid(pair, all_axes)
     layout = _Layout(grid, objs, chunk_size)
-    _check_scheduler(scheduler)
+    scheduler = _check_scheduler(scheduler)
     if store is not None:
         return _run_store(layout, store, scheduler, progress, bool(overwrite),
                           bool(force_resume), lock_timeout)  # fmt: skip
@@ -149,13 +169,18 @@ def sweep(
 
 def _check_size(axes: Mapping[str, ArrayLike], objs: list[_analyses.Analysis]) -> None:
     """Refuse a grid whose dataset (held in memory when returned) cannot fit in memory."""
+    check_size("sweep axes", {k: int(np.size(v)) for k, v in axes.items()}, objs)
+
+
+def check_size(field: str, shape: Mapping[str, int], objs: Sequence[_analyses.Analysis]) -> None:
+    """Refuse, naming ``field``, a grid of axis lengths ``shape`` whose dataset cannot fit
+    in memory (a :class:`ParameterError` before any array of that size is made)."""
     per_point = 1 + 8 * len(_analyses.DERIVED)  # the status and derived variables
     for a in objs:
         for v in a.variables().values():
             size = 1 if v.dtype in ("status", "code") else 8
             per_point += size * math.prod(len(x) for _, x in v.extra_dims)
-    shape = {k: int(np.size(v)) for k, v in axes.items()}
-    check_memory("sweep axes", shape, float(per_point) * math.prod(shape.values()),
+    check_memory(field, dict(shape), float(per_point) * math.prod(shape.values()),
                  "the returned dataset is held in memory: sweep fewer points, "
                  "or split the grid into several sweeps")  # fmt: skip
 
@@ -523,42 +548,133 @@ def _decode(ds: xr.Dataset) -> xr.Dataset:
 # ---------------------------------------------------------------------------
 
 
-def _check_scheduler(scheduler: Any) -> None:
-    """Refuse a scheduler that :func:`_client` cannot use, before any work."""
-    if scheduler is None or scheduler == "local":
-        return
-    if isinstance(scheduler, int) and not isinstance(scheduler, bool):
-        check_int("sweep(scheduler)", scheduler, lo=1)
-        return
+#: seconds to wait for a Dask scheduler to answer before giving up
+CONNECT_TIMEOUT = 10.0
+_SCHEDULER = "sweep(scheduler)"
+_GUARD = '`if __name__ == "__main__":`'
+_WHY_GUARD = (
+    "the worker processes of a local cluster import the script again and, without the "
+    "guard, would run the sweep again"
+)
+
+
+def max_workers() -> int:
+    """The most worker processes a local cluster may have: ``os.cpu_count()``."""
+    return os.cpu_count() or 1
+
+
+def _check_scheduler(scheduler: Any) -> Any:
+    """Refuse a scheduler that :func:`_client` cannot use, before any work; return it with
+    a number of workers as an ``int``."""
+    if scheduler is None:
+        return None
+    if scheduler == "local" or (
+        isinstance(scheduler, Integral) and not isinstance(scheduler, bool)
+    ):
+        if scheduler != "local" and not 1 <= scheduler <= max_workers():
+            raise ParameterError(_SCHEDULER, scheduler, f"'local' or a number of workers in "
+                                 f"[1, {max_workers()}] (os.cpu_count()), or an address or a "
+                                 "Client")  # fmt: skip
+        scheduler = scheduler if scheduler == "local" else int(scheduler)
+        _check_main_guard(scheduler)
+        return scheduler
     if isinstance(scheduler, str) and scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        return
+        return scheduler
     try:
         from dask.distributed import Client
     except ImportError:  # pragma: no cover
-        raise ParameterError(
-            "sweep(scheduler)", scheduler, "None (dask.distributed missing)"
-        ) from None
+        raise ParameterError(_SCHEDULER, scheduler, "None (dask.distributed missing)") from None
     if not isinstance(scheduler, Client):
         raise ParameterError(
-            "sweep(scheduler)",
+            _SCHEDULER,
             scheduler,
-            "None, 'local', a number of workers, a scheduler address 'tcp://...', or a Client",
+            f"None, 'local', a number of workers in [1, {max_workers()}], a scheduler "
+            "address 'tcp://host:port', or a distributed.Client",
         )
+    return scheduler
+
+
+def _check_main_guard(scheduler: Any) -> None:
+    """Refuse a local cluster started from the top level of a script that lacks the guard
+    ``if __name__ == "__main__":``. Its worker processes are spawned: each imports the
+    script again and, without the guard, runs the sweep again, which fails ("Nanny failed
+    to start") after a screenful of tracebacks."""
+    import multiprocessing
+
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise ParameterError(_SCHEDULER, scheduler, f"a sweep called under {_GUARD} when a "
+                             "script starts a local cluster", "this is a worker process "
+                             f"importing the script: {_WHY_GUARD}")  # fmt: skip
+    import dask
+
+    if dask.config.get("distributed.worker.multiprocessing-method", "spawn") == "fork":
+        return  # forked workers do not import the script
+    where = unguarded_main_call()
+    if where is not None:
+        raise ParameterError(
+            _SCHEDULER,
+            scheduler,
+            f"a sweep called under {_GUARD} when a script starts a local cluster",
+            f"{where[0]}, line {where[1]} is outside it: {_WHY_GUARD}",
+        )
+
+
+def unguarded_main_call() -> tuple[str, int] | None:
+    """Where the main script runs this call outside ``if __name__ == "__main__":``
+    (the script and the line of its top-level statement), or None: the call is under
+    the guard, or comes from no script (an interactive session, ``python -c``), or the
+    script cannot be read."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or not isinstance(path, str) or not os.path.isfile(path):
+        return None
+    frame = sys._getframe(1)
+    while frame is not None and not (
+        frame.f_globals is vars(main) and frame.f_code.co_name == "<module>"
+    ):
+        frame = frame.f_back
+    if frame is None or os.path.abspath(frame.f_code.co_filename) != os.path.abspath(path):
+        return None  # not the script's own code (exec of a string): its lines are unknown
+    line = frame.f_lineno
+    try:
+        tree = ast.parse(Path(path).read_bytes())
+    except (OSError, SyntaxError, ValueError):
+        return None
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.If):
+            continue
+        test = ast.unparse(node.test)
+        branch = (
+            node.body
+            if test in ("__name__ == '__main__'", "'__main__' == __name__")
+            else node.orelse
+            if test in ("__name__ != '__main__'", "'__main__' != __name__")
+            else []
+        )
+        if branch and branch[0].lineno <= line <= (branch[-1].end_lineno or line):
+            return None
+    return path, line
 
 
 def _client(scheduler: Any):
     if scheduler is None:
         return None, lambda: None
-    _check_scheduler(scheduler)
+    scheduler = _check_scheduler(scheduler)
     from dask.distributed import Client, LocalCluster
 
     if isinstance(scheduler, Client):
         return scheduler, lambda: None
     if scheduler == "local" or isinstance(scheduler, int):
         n = 2 if scheduler == "local" else scheduler
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        try:  # on the loopback interface only: no other machine can reach it
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None)  # fmt: skip
+        except Exception as exc:  # noqa: BLE001 - a cluster that does not start: say why
+            raise GeardynError(
+                f"the local Dask cluster of sweep(scheduler={scheduler!r}) did not start "
+                f"({type(exc).__name__}: {exc}); if sweep runs in a script, call it under "
+                f"{_GUARD}: {_WHY_GUARD}"
+            ) from exc
         client = Client(cluster)
 
         def close():
@@ -566,7 +682,12 @@ def _client(scheduler: Any):
             cluster.close()
 
         return client, close
-    client = Client(scheduler)
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError) as exc:
+        why = f"no connection within {CONNECT_TIMEOUT:g} s: " if isinstance(exc, OSError) else ""
+        raise ParameterError(_SCHEDULER, scheduler, "the address of a running Dask scheduler",
+                             f"{why}{type(exc).__name__}: {exc}") from None  # fmt: skip
     return client, client.close
 
 
