@@ -3,27 +3,46 @@
 from __future__ import annotations
 
 import functools
+import os
 from pathlib import Path
 
 import click
 import numpy as np
 
-from .errors import ParameterError
+from .errors import GeardynError, ParameterError
 from .models import MODELS, NLTV, RIGID_BODIES, Project
 from .solvers import SOLVERS, DoPri5
 
 
 def _friendly(fn):
-    """Turn geardyn's input errors into a one-line CLI error instead of a traceback."""
+    """Turn geardyn's errors, and a file or folder that cannot be written, into a one-line
+    CLI error (exit status 1) instead of a traceback."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         try:
             return fn(*args, **kwargs)
-        except ParameterError as exc:
-            raise click.ClickException(str(exc)) from None
+        except GeardynError as exc:
+            raise click.ClickException(" ".join(str(exc).split())) from None
+        except OSError as exc:  # e.g. a disk that fills up while the results are written
+            where = f"{exc.filename}: " if exc.filename else ""
+            raise click.ClickException(f"{where}{exc.strerror or exc}") from None
 
     return wrapper
+
+
+def _writable_folder(path: Path, option: str = "--out") -> None:
+    """Refuse, before any work, an output folder that cannot be made or written into
+    (a file on its way, a folder without write permission). Nothing is created."""
+    allowed = "a folder that exists or can be created, and can be written into"
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if not p.is_dir():
+        raise ParameterError(option, str(path), allowed,
+                             "it is a file" if p == path else f"{p} is a file")  # fmt: skip
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise ParameterError(option, str(path), allowed, f"{p} is not writable")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -41,6 +60,8 @@ def _load_pair(path: Path | None, table: str | None):
     from . import GearPair
 
     if path is None:
+        if table is not None:
+            raise ParameterError("--table", table, "given with a PAIR_TOML file")
         return GearPair.vaishya_singh_2001()
     return GearPair.from_toml(path, table=table)
 
@@ -72,6 +93,8 @@ def mesh(
     """
     from . import MeshCycle, mesh_fourier
 
+    if not no_plot:
+        _writable_folder(out_dir)
     pair = _load_pair(pair_toml, table)
     cyc = MeshCycle(pair)
     click.echo(
@@ -165,6 +188,7 @@ def ltv(
     from . import periodic_response
     from .plots import periodic_response_plot
 
+    _writable_folder(out_dir)
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
     r = periodic_response(pair, harmonics=harmonics)
     fl = r.floquet
@@ -234,6 +258,7 @@ def simulate(
     from .plots import new_figure, spectrum_plot, time_plot
     from .solvers import Record
 
+    _writable_folder(out_dir)
     pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
     tr = _simulate(
         pair,
@@ -290,6 +315,7 @@ def paper(figures: tuple[int, ...], out_dir: Path, quick: bool) -> None:
     """
     from . import paper as _paper
 
+    _writable_folder(out_dir)
     if not figures:
         index, failed = _paper.run_all(out_dir, quick=quick, echo=click.echo)
         click.echo(f"wrote {index}")
@@ -312,6 +338,10 @@ def paper(figures: tuple[int, ...], out_dir: Path, quick: bool) -> None:
 @click.pass_context
 def demo(ctx: click.Context, out_dir: Path) -> None:
     """The main job: baseline mesh analysis, then a quick run of every paper figure."""
+    try:
+        _writable_folder(out_dir)
+    except ParameterError as exc:
+        raise click.ClickException(str(exc)) from None
     ctx.invoke(mesh, pair_toml=None, table=None, harmonics=3, out_dir=out_dir, no_plot=False)
     ctx.invoke(paper, figures=(), out_dir=out_dir / "paper", quick=True)
 
@@ -327,7 +357,15 @@ def demo(ctx: click.Context, out_dir: Path) -> None:
 @click.option(
     "--scheduler",
     default=None,
-    help="'local', a number of workers, or tcp://host:port (overrides [backend]).",
+    help="'local', a number of workers (1 to the number of CPUs), or tcp://host:port "
+    "(overrides [backend]). Connect only to a Dask cluster you control: its scheduler "
+    "can run code in this process.",
+)
+@click.option(
+    "--allow-remote-scheduler",
+    is_flag=True,
+    help="Accept a scheduler address (tcp://...) from SWEEP_TOML; without it, a file may "
+    "ask only for 'local' or a number of workers.",
 )
 @click.option(
     "--overwrite",
@@ -345,6 +383,7 @@ def sweep_cmd(
     sweep_toml: Path,
     store: Path | None,
     scheduler: str | None,
+    allow_remote_scheduler: bool,
     overwrite: bool,
     force_resume: bool,
     no_progress: bool,
@@ -356,15 +395,14 @@ def sweep_cmd(
     """
     from . import SweepFile, sweep
 
-    spec = SweepFile.from_toml(sweep_toml)
+    chosen = _scheduler_option(scheduler)
+    spec = SweepFile.from_toml(sweep_toml, allow_remote_scheduler=allow_remote_scheduler)
     store = store or spec.store
-    if scheduler is not None and scheduler.isdigit():
-        scheduler = int(scheduler)
     ds = sweep(
         spec.pair,
         spec.analyses,
         store=store,
-        scheduler=scheduler or spec.scheduler,
+        scheduler=spec.scheduler if chosen is None else chosen,
         chunk_size=spec.chunk_size,
         progress=not no_progress,
         overwrite=overwrite,
@@ -379,6 +417,21 @@ def sweep_cmd(
         for k, v in zip(*np.unique(ds["status"].values, return_counts=True), strict=True)
     }
     click.echo(f"status: {counts}")
+
+
+def _scheduler_option(text: str | None) -> str | int | None:
+    """``--scheduler``: 'local', a number of workers in [1, os.cpu_count()], or an address."""
+    if text is None or text == "local" or "://" in text:
+        return text
+    n = os.cpu_count() or 1
+    if text.isdigit() and 1 <= int(text) <= n:
+        return int(text)
+    raise ParameterError(
+        "--scheduler",
+        text,
+        f"'local', a number of workers in [1, {n}] (os.cpu_count()), or the address of a "
+        "Dask scheduler tcp://host:port",
+    )
 
 
 @main.command()
@@ -401,8 +454,14 @@ def plot(store: Path, variables: tuple[str, ...], x_dim: str | None, out_dir: Pa
     from .plots import sweep_plot
 
     ds = open_sweep(store)
+    for name in variables:
+        if name not in ds.data_vars:
+            raise ParameterError("--var", name, f"a variable of the store: {list(ds.data_vars)}")
+    if x_dim is not None and x_dim not in ds.dims:
+        raise ParameterError("--x", x_dim, f"a dimension of the store: {list(ds.dims)}")
     names = list(variables) or list(ds.data_vars)
     out_dir = out_dir or store.parent / (store.stem + "_plots")
+    _writable_folder(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     click.echo(f"{store}: {ds.attrs.get('completed_points')} points computed")
     for name in names:
