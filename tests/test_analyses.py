@@ -134,7 +134,7 @@ def test_sweep_file_forms_give_the_option_objects(given, expect):
     [
         ({"solver": {"name": "dopri5", "rtoll": 1e-8}}, r"NLTV\.solver\.rtoll"),
         ({"solver": {"name": "euler"}}, r"NLTV\.solver"),
-        ({"steady_state": {"consecutive": 0}}, r"SteadyState\.consecutive"),
+        ({"steady_state": {"consecutive": 0}}, r"NLTV\.steady_state\.consecutive"),
         ({"steady_state": "yes"}, r"NLTV\.steady_state"),
         ({"rigid_body": "spring"}, r"NLTV\.rigid_body"),
         ({"rtol": 1e-6}, r"settings\.nltv\.rtol"),
