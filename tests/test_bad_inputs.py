@@ -467,6 +467,11 @@ def test_an_unreachable_scheduler_fails_fast_naming_its_address(monkeypatch, tmp
     with pytest.raises(geardyn.ParameterError, match=rf"{address}.*no connection within 1 s"):
         geardyn.sweep(geardyn.GearPair.vaishya_singh_2001(), ["mesh"], speed_rpm=[1000.0],
                       scheduler=address, progress=False)  # fmt: skip
+    store = tmp_path / "m.zarr"  # with a store: refused before the store is made
+    with pytest.raises(geardyn.ParameterError, match=rf"{address}.*no connection within 1 s"):
+        geardyn.sweep(geardyn.GearPair.vaishya_singh_2001(), ["mesh"], speed_rpm=[1000.0],
+                      scheduler=address, store=store, progress=False)  # fmt: skip
+    assert not store.exists()
 
 
 def test_the_local_cluster_listens_on_loopback_and_a_start_failure_shows_the_fix(monkeypatch):

@@ -925,11 +925,11 @@ def _run_store(layout: _Layout, store: str | Path, scheduler: Any, progress: boo
     with _store.locked(path, lock_timeout, _STORE):
         _store.clean_leftovers(path)
         _refuse_foreign(path, store)
-        _prepare(layout, path, store, overwrite, force_resume)
-        root = zarr.open_group(str(path), mode="r+")
-        todo, repaired = _verify(layout, path, root, store)
-        client, close = _client(scheduler)
+        client, close = _client(scheduler)  # a scheduler that does not answer: no store made
         try:
+            _prepare(layout, path, store, overwrite, force_resume)
+            root = zarr.open_group(str(path), mode="r+")
+            todo, repaired = _verify(layout, path, root, store)
             _fill(layout, path, root, todo, client, progress)
         finally:
             close()
