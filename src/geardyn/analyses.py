@@ -23,9 +23,9 @@ import numpy as np
 
 from ._model.pair import GearPair
 from .codes import FailureCode, FloquetKind, ModelCode
-from .errors import ParameterError, check_int, check_keys
+from .errors import ParameterError, build_options, check_int, check_keys
 from .models import Model, Project, RigidBody, make_model, make_rigid_body
-from .solvers import DoPri5, Record, Solver, SteadyState, build_options, make_solver, options_dict
+from .solvers import DoPri5, Record, Solver, SteadyState, make_solver, options_dict
 from .status import Status
 
 __all__ = [

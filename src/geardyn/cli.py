@@ -31,6 +31,18 @@ def _friendly(fn):
     return wrapper
 
 
+def _out_opt(default: str | None, help: str = "Folder for the data (NetCDF) and the plot."):
+    """The ``--out`` option of a command (a folder, checked before any work)."""
+    return click.option(
+        "--out",
+        "out_dir",
+        default=default,
+        show_default=default is not None,
+        type=click.Path(file_okay=False, path_type=Path),
+        help=help,
+    )
+
+
 def _writable_folder(path: Path, option: str = "--out") -> None:
     """Refuse, before any work, an output folder that cannot be made or written into
     (a file on its way, a folder without write permission). Nothing is created."""
@@ -72,14 +84,7 @@ def _load_pair(path: Path | None, table: str | None):
 )
 @click.option("--table", default=None, help="Read the pair from this TOML table.")
 @click.option("--harmonics", default=3, show_default=True, help="Highest mesh harmonic.")
-@click.option(
-    "--out",
-    "out_dir",
-    default="geardyn-output",
-    show_default=True,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Folder for the Figure 2 plot.",
-)
+@_out_opt("geardyn-output", "Folder for the Figure 2 plot.")
 @click.option("--no-plot", is_flag=True, help="Do not write the plot.")
 @_friendly
 def mesh(
@@ -154,17 +159,6 @@ _SET_OPT = click.option(
     metavar="FIELD=NUMBER",
     help="Change a numeric GearPair field (repeatable), e.g. --set speed_rpm=3000.",
 )
-
-
-def _out_opt(default: str):
-    return click.option(
-        "--out",
-        "out_dir",
-        default=default,
-        show_default=True,
-        type=click.Path(file_okay=False, path_type=Path),
-        help="Folder for the data (NetCDF) and the plot.",
-    )
 
 
 @main.command()
@@ -314,13 +308,7 @@ def _run_summary(tr) -> str:
     type=int,
     help="Figure number (repeatable). Default: every reproduced figure.",
 )
-@click.option(
-    "--out",
-    "out_dir",
-    default="geardyn-output/paper",
-    show_default=True,
-    type=click.Path(file_okay=False, path_type=Path),
-)
+@_out_opt("geardyn-output/paper", "Folder for the figures, their data and index.html.")
 @click.option("--quick", is_flag=True, help="Coarser grids and fewer cycles (a demo).")
 @_friendly
 def paper(figures: tuple[int, ...], out_dir: Path, quick: bool) -> None:
@@ -344,13 +332,7 @@ def paper(figures: tuple[int, ...], out_dir: Path, quick: bool) -> None:
 
 
 @main.command()
-@click.option(
-    "--out",
-    "out_dir",
-    default="geardyn-output",
-    show_default=True,
-    type=click.Path(file_okay=False, path_type=Path),
-)
+@_out_opt("geardyn-output", "Folder for the mesh analysis and the paper figures.")
 @click.pass_context
 def demo(ctx: click.Context, out_dir: Path) -> None:
     """The main job: baseline mesh analysis, then a quick run of every paper figure."""
@@ -501,13 +483,7 @@ def _scheduler_option(text: str | None) -> str | int | None:
     "--var", "variables", multiple=True, help="Variable to draw (repeatable; default all)."
 )
 @click.option("--x", "x_dim", default=None, help="Dimension on the horizontal axis.")
-@click.option(
-    "--out",
-    "out_dir",
-    default=None,
-    type=click.Path(file_okay=False, path_type=Path),
-    help="Folder for the PNGs (default: next to the store).",
-)
+@_out_opt(None, "Folder for the PNGs (default: next to the store).")
 @_friendly
 def plot(store: Path, variables: tuple[str, ...], x_dim: str | None, out_dir: Path | None) -> None:
     """Draw the maps of a finished or partial sweep STORE, one PNG per variable."""

@@ -219,6 +219,20 @@ def from_table(d: Mapping[str, Any], tag: str, registry: Mapping[str, type], whe
     return cls(**d)
 
 
+def build_options(cls: type, options: Mapping[str, Any], field: str) -> Any:
+    """``cls(**options)`` for an option dataclass, with an unknown option, or a bad value,
+    reported as a :class:`ParameterError` addressed from ``field`` (``Filter.order`` ->
+    ``NLTV.rigid_body.order``)."""
+    import dataclasses
+
+    check_keys(f"{field}.{{key}}", options, [f.name for f in dataclasses.fields(cls)],
+               f"an option of {cls.__name__}")  # fmt: skip
+    try:
+        return cls(**options)
+    except ParameterError as exc:
+        raise readdress(exc, field) from None
+
+
 def from_registry(spec: Any, registry: Mapping[str, type], base: type, field: str) -> Any:
     """An option object from ``spec``: an instance of ``base`` as it is, a name of
     ``registry`` (default options), or a mapping ``{"name": ..., **options}`` (the form of
@@ -228,16 +242,8 @@ def from_registry(spec: Any, registry: Mapping[str, type], base: type, field: st
     if isinstance(spec, str) and spec in registry:
         return registry[spec]()
     if isinstance(spec, Mapping) and spec.get("name") in registry:
-        import dataclasses
-
-        cls = registry[spec["name"]]
         opts = {k: v for k, v in spec.items() if k != "name"}
-        check_keys(f"{field}.{{key}}", opts, [f.name for f in dataclasses.fields(cls)],
-                   f"an option of {cls.__name__}")  # fmt: skip
-        try:
-            return cls(**opts)
-        except ParameterError as exc:  # Filter.order -> NLTV.rigid_body.order
-            raise readdress(exc, field) from None
+        return build_options(registry[spec["name"]], opts, field)
     raise ParameterError(
         field, spec, f"a {base.__name__} object, one of {sorted(registry)} or a table with name"
     )

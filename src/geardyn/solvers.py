@@ -24,10 +24,8 @@ from .codes import Scheme
 from .errors import (
     ParameterError,
     check_int,
-    check_keys,
     check_real,
     from_registry,
-    readdress,
 )
 
 __all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS", "make_solver"]
@@ -255,16 +253,6 @@ def options_dict(obj: Any) -> dict[str, Any]:
     out = {"name": obj.name} if hasattr(obj, "name") else {}
     out.update({f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)})
     return out
-
-
-def build_options(cls: type, options: Mapping[str, Any], field: str) -> Any:
-    """``cls(**options)``, with an unknown option reported as a :class:`ParameterError`."""
-    check_keys(f"{field}.{{key}}", options, [f.name for f in dataclasses.fields(cls)],
-               f"an option of {cls.__name__}")  # fmt: skip
-    try:
-        return cls(**options)
-    except ParameterError as exc:  # SteadyState.rtol -> LTV.steady_state.rtol
-        raise readdress(exc, field) from None
 
 
 def make_solver(spec: Solver | str | Mapping[str, Any], *, field: str = "solver") -> Solver:
