@@ -119,3 +119,16 @@ def test_maps_show_unbounded_ltv_points_as_a_category(number, monkeypatch):
     else:
         assert "gamma is +inf (grey, 2 points" in out.caption
     assert np.isinf(out.data.L_delta.values).sum() == 2
+
+
+def test_figure_15_legend_names_only_the_categories_on_the_map():
+    """No legend entry for a category that no cell has; blanked cells (no L_delta) are
+    grey with an entry of their own, apart from the near-white colours of 0 dB."""
+    from geardyn.paper import fig15
+
+    out = fig15.build(quick=True)
+    ld = out.data.L_delta.values
+    legend = [t.get_text() for t in out.figure.axes[0].get_legend().get_texts()]
+    assert ("L_delta = +inf: LTV diverged, NLTV bounded" in legend) == bool(np.isinf(ld).any())
+    has_blank = "no L_delta: NLTV not 'ok', or LTV neither 'ok' nor diverged" in legend
+    assert has_blank == bool(np.isnan(ld).any())

@@ -52,6 +52,11 @@ def build(quick: bool = False) -> FigureOutput:
     fig.colorbar(mesh, ax=ax, label="L_delta (dB)")
     ax.pcolormesh(r, g, np.where(unbounded, 1.0, np.nan), cmap=ListedColormap(["k"]),
                   shading="nearest")  # fmt: skip
+    # no L_delta (the NLTV run not 'ok', or the LTV run neither 'ok' nor diverged): grey,
+    # apart from the near-white colours of |L_delta| ~ 0 dB
+    blank = np.isnan(ld)
+    ax.pcolormesh(r, g, np.where(blank, 1.0, np.nan), cmap=ListedColormap(["0.6"]),
+                  shading="nearest")  # fmt: skip
     if np.isfinite(finite).sum() > 4:
         cs = ax.contour(r, g, finite, levels=[1.0, 10.0, 40.0], colors="k", linewidths=0.7)
         ax.clabel(cs, fmt="%g dB", fontsize="small")
@@ -61,7 +66,13 @@ def build(quick: bool = False) -> FigureOutput:
     ax.contour(rf, gf, fl.spectral_radius.values, levels=[1.0], colors="C2", linewidths=1.0,
                linestyles="--")  # fmt: skip
     ax.plot([], [], "--", color="C2", label="exact Floquet boundary (LTV)")
-    handles = [Patch(color="k", label="L_delta = +inf: LTV diverged, NLTV bounded")]
+    handles = []  # a legend entry only for a category on the map
+    if unbounded.any():
+        handles.append(Patch(color="k", label="L_delta = +inf: LTV diverged, NLTV bounded"))
+    if blank.any():
+        handles.append(
+            Patch(color="0.6", label="no L_delta: NLTV not 'ok', or LTV neither 'ok' nor diverged")
+        )
     ax.legend(handles=handles + ax.get_legend_handles_labels()[0], fontsize="small",
               loc="upper left")  # fmt: skip
     ax.set_xlabel("pinion speed (rpm)")
@@ -80,7 +91,7 @@ def build(quick: bool = False) -> FigureOutput:
         f"(Statuses LTV: {counts(ds.status_ltv.values)}; NLTV: "
         f"{counts(ds.status_nltv.values)}). L_delta is finite where both runs ended 'ok' "
         "and +inf (black) where the LTV run diverged while the NLTV run ended 'ok' (the LTV "
-        "response is unbounded, the NLTV one bounded); blank elsewhere. "
+        "response is unbounded, the NLTV one bounded); grey elsewhere. "
         f"Measured: {n_inf} points have L_delta = +inf; the {fin.size} finite values range "
         f"from {fin.min():.2f} to {fin.max():.2f} dB, and {neg} of them are below -0.5 dB "
         "(the paper: L_delta >= 0 almost everywhere). Dashed green: exact Floquet boundary "
