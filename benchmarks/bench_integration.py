@@ -1,6 +1,6 @@
 """Benchmark: cost of LTV (and NLTV) time integration per mesh cycle.
 
-Issue 3 asks for "time integration per mesh cycle". Prints, for the baseline pair at a few
+Cost per mesh cycle is the figure users compare solvers by. Prints, for the baseline pair at a few
 speeds (Coulomb friction, zeta = 0.05, static TE of Table 2): wall and CPU time per mesh
 cycle of ``geardyn.simulate`` for one trajectory (one thread) with RK4 and DoPri5, the steps
 per cycle, and the peak-to-peak error against the exact periodic solution

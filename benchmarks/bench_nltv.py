@@ -1,4 +1,4 @@
-"""Benchmark of the NLTV engine on the workload of issue 4.
+"""Benchmark of the NLTV engine on its reference workload (400 points x 300 cycles).
 
 Workload: 400 baseline points (Vaishya & Singh 2001 pair), NLTV model,
 rigid_body="project", Arctan(mu0=0.1, v0=0.01 m/s), zeta = 0.05, mesh frequency
@@ -204,7 +204,7 @@ def main() -> None:
     npts = 100 if args.quick else 400
     nscipy = 2 if args.quick else 4
 
-    print("geardyn NLTV engine benchmark (issue 4 workload)")
+    print("geardyn NLTV engine benchmark (400 points x 300 cycles, Arctan friction)")
     print(f"  python {sys.version.split()[0]}, numpy {np.__version__}, numba {numba.__version__}")
     print(
         f"  machine: {platform.machine()} {platform.processor() or ''}, "

@@ -1,6 +1,6 @@
 """Benchmark: the Figure 16 map as a sweep, in process and on a Dask LocalCluster.
 
-Workload (issue 5): 100 contact ratios (1.1-1.9) x 200 pinion speeds (500-14 000 rpm),
+Workload (the Figure 16 map): 100 contact ratios (1.1-1.9) x 200 pinion speeds (500-14 000 rpm),
 zeta = 0.01, Coulomb mu0 = 0.1 (the baseline pair).
 
 1. LTV Floquet alone (exact multipliers), in process. Baseline in the same process: a

@@ -149,7 +149,7 @@ def test_one_flag_meanings_per_family_across_all_files(written):
 
 
 def test_statuses_are_numbered_alike_in_every_figure(written):
-    """The issue's case: fig13 (one run) and fig15 (a sweep) numbered the same status
+    """The reported case: fig13 (one run) and fig15 (a sweep) numbered the same status
     differently; now the same name has the same code and decodes the same."""
     out, files = written
     d13 = xr.open_dataset(out / "fig13.nc", engine="scipy").load()

@@ -61,3 +61,10 @@ def test_relative_markdown_links_resolve():
             if "://" in target:
                 continue
             assert (path.parent / target).exists(), (path.relative_to(ROOT), target)
+
+
+def test_no_file_names_a_workload_by_a_tracker_number():
+    """Workloads and cases are named by what they are, not by a ticket outside the repo."""
+    pattern = re.compile(r"\bissue[- ]#?\d", re.IGNORECASE)
+    hits = [str(p.relative_to(ROOT)) for p in _project_files() if pattern.search(p.read_text())]
+    assert not hits, hits
