@@ -25,19 +25,9 @@ import geardyn
 from geardyn import analyses
 from geardyn._sweep import run as sweep_run
 from geardyn.cli import main
+from test_cli import SWEEP_TOML
 
-SWEEP = """\
-analyses = ["mesh"]
-[pair]
-preset = "vaishya_singh_2001"
-[axes]
-contact_ratio = { start = 1.1, stop = 1.9, num = 5 }
-speed_rpm = [500.0, 1000.0, 4000.0]
-[output]
-store = "map.zarr"
-[backend]
-chunk_size = 4
-"""
+SWEEP = SWEEP_TOML.lstrip("\n")  # the small valid sweep file of the CLI tests
 PAIR = 'preset = "vaishya_singh_2001"\n'
 NOT_UTF8 = b'preset = "vaishya_singh_2001"\ntorque = "\xff"\n'
 
