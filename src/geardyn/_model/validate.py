@@ -1,7 +1,4 @@
-"""Argument checks shared by the LTV analyses (private).
-
-``reject_unknown`` is re-exported from :mod:`geardyn.errors`.
-"""
+"""Argument checks shared by the LTV analyses (private)."""
 
 from __future__ import annotations
 
@@ -11,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import ParameterError, reject_unknown
+from ..errors import ParameterError
 from .pair import GearPair
 
 
@@ -60,4 +57,4 @@ def check_pairs(func: str, pairs: Any) -> list[GearPair]:
     return out
 
 
-__all__ = ["check_choice", "check_frequencies", "check_pair", "check_pairs", "reject_unknown"]
+__all__ = ["check_choice", "check_frequencies", "check_pair", "check_pairs"]
