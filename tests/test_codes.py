@@ -29,7 +29,14 @@ FROZEN = {
     codes.StiffnessForm: {"PIECEWISE_LINEAR": 0, "FOURIER": 1},
     codes.StepGrading: {"UNIFORM": 0, "TO_END": 1, "FROM_START": 2},
     codes.FrictionMode: {"NEGATIVE": -1, "STICK": 0, "POSITIVE": 1, "UNCLASSIFIED": 2},
-    codes.StatusCode: {"OK": 0, "DIVERGED": 1, "NOT_CONVERGED": 2, "UNSTABLE": 3, "FAILED": 4},
+    codes.StatusCode: {
+        "OK": 0,
+        "DIVERGED": 1,
+        "NOT_CONVERGED": 2,
+        "UNSTABLE": 3,
+        "FAILED": 4,
+        "NOT_FOUND": 5,
+    },
     codes.FailureCode: {
         "NONE": 0,
         "STEP_UNDERFLOW": 1,
@@ -49,6 +56,7 @@ FROZEN = {
         "COMPLEX": 3,
         "FAILED": 4,
     },
+    codes.OrbitVerdict: {"STABLE_ORBIT": 0, "UNSTABLE_ORBIT": 1, "NO_ORBIT": 2},
 }
 
 #: prefix of the kernels' int aliases -> their enum

@@ -25,6 +25,8 @@ PUBLIC_NAMES = {
     "harmonic_balance", "HarmonicBalance", "subharmonic_determinant", "SubharmonicDeterminant",
     # time integration
     "simulate", "simulate_many", "Trajectory", "Spectrum", "l_delta",
+    # periodic orbits
+    "periodic_orbit", "periodic_orbits", "PeriodicOrbit",
     # sweeps
     "sweep", "open_sweep", "SweepFile",
     # option and plotting modules

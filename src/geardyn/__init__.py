@@ -14,6 +14,8 @@ Parameter studies
 Time integration (LTV and NLTV models, compiled batched engine)
     :func:`simulate`, :func:`simulate_many`, :class:`Trajectory`, :func:`l_delta`,
     :mod:`geardyn.models`, :mod:`geardyn.solvers`
+Periodic orbits (is the response bounded?)
+    :func:`periodic_orbit`, :func:`periodic_orbits`, :class:`PeriodicOrbit`
 Saved data (NetCDF, Zarr)
     ``to_dataset()`` / ``from_dataset()`` of the results, :mod:`geardyn.datasets`
     (the categorical encoding of statuses and kinds, the attributes of every file)
@@ -45,6 +47,7 @@ from ._model.mesh import MeshCycle, mesh_cycle
 from ._model.pair import GearPair
 from ._model.spectrum import Spectrum
 from ._model.transmission_error import StaticTE
+from ._orbits.orbit import PeriodicOrbit, periodic_orbit, periodic_orbits
 from ._sweep.file import SweepFile
 from ._sweep.run import open_sweep, sweep
 from ._version import __version__
@@ -91,6 +94,9 @@ __all__ = [
     "Trajectory",
     "Spectrum",
     "l_delta",
+    "periodic_orbit",
+    "periodic_orbits",
+    "PeriodicOrbit",
     "GeardynError",
     "ParameterError",
     "ConfigError",

@@ -18,6 +18,7 @@ used for it in the API, TOML files, the command line and datasets (``Scheme.DOPR
 :class:`StatusCode`    outcome of a run (:class:`geardyn.Status`), as kernels return it
 :class:`FailureCode`   why a run or a sweep point ``FAILED`` (a sweep's ``reason`` variables)
 :class:`FloquetKind`   Floquet classification of the LTV model (:func:`geardyn.floquet`)
+:class:`OrbitVerdict`  boundedness verdict of a periodic orbit (:func:`geardyn.periodic_orbit`)
 =====================  ==================================================================
 
 The values never change: stored results keep their meaning, and the compiled kernels
@@ -41,6 +42,7 @@ __all__ = [
     "StatusCode",
     "FailureCode",
     "FloquetKind",
+    "OrbitVerdict",
 ]
 
 
@@ -129,7 +131,7 @@ class StatusCode(Code):
     """Outcome of a run, in the order of :class:`geardyn.Status` (``Status.code``).
 
     The time-integration kernel returns ``OK``, ``DIVERGED``, ``NOT_CONVERGED`` or
-    ``FAILED``; sweeps store the same codes.
+    ``FAILED``; sweeps store the same codes; the periodic-orbit solver adds ``NOT_FOUND``.
     """
 
     OK = 0
@@ -137,6 +139,7 @@ class StatusCode(Code):
     NOT_CONVERGED = 2
     UNSTABLE = 3
     FAILED = 4
+    NOT_FOUND = 5
 
 
 class FailureCode(Code):
@@ -184,3 +187,14 @@ class FloquetKind(Code):
     COMPLEX = 3
     #: the monodromy matrix is not finite
     FAILED = 4
+
+
+class OrbitVerdict(Code):
+    """What a periodic-orbit search says about boundedness (:attr:`PeriodicOrbit.verdict`)."""
+
+    #: an orbit found with every multiplier inside the unit circle
+    STABLE_ORBIT = 0
+    #: an orbit found with a multiplier outside the unit circle: a plain run leaves it
+    UNSTABLE_ORBIT = 1
+    #: no orbit found near the start
+    NO_ORBIT = 2

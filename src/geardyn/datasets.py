@@ -30,7 +30,7 @@ Examples
 >>> codes
 array([ 0,  1, -1], dtype=int8)
 >>> attrs["flag_meanings"]
-'ok diverged not_converged unstable failed'
+'ok diverged not_converged unstable failed not_found'
 >>> datasets.decode(codes, attrs, missing="pending")
 array(['ok', 'diverged', 'pending'], dtype='<U8')
 """

@@ -30,6 +30,8 @@ class Status(StrEnum):
     UNSTABLE = "unstable"
     #: anything else (non-finite numbers, solver breakdown)
     FAILED = "failed"
+    #: no periodic orbit near the start (Newton's line search or a singular Jacobian stopped)
+    NOT_FOUND = "not_found"
 
     @property
     def hint(self) -> str:
@@ -55,4 +57,6 @@ _HINTS = {
     Status.UNSTABLE: "a Floquet multiplier lies outside the unit circle; the periodic "
     "response is not what a simulation would settle to",
     Status.FAILED: "the solver broke down; the run's message says what to try",
+    Status.NOT_FOUND: "start from another state (initial=, e.g. the final_state of a long "
+    "simulate run) or look for an orbit of another period (period=2 past a period doubling)",
 }

@@ -23,6 +23,11 @@ State vector ``x``
     state 1+n is the filtered rigid-body velocity), 2+n the raw rigid-body velocity
     (output only, not fed back); rigid body "ground": 2 the rigid-body coordinate s (m),
     3 its velocity ds/dt (m/s).
+    Variational runs (``Q_NVAR = nx**2``, periodic orbits): then the nx x nx matrix
+    ``Phi = d x(t) / d x(0)``, row-major (``x[nx + r nx + c] = Phi[r, c]``), integrated
+    with the state by the same steps (``dPhi/dt = A Phi``, ``A`` the Jacobian of the
+    right-hand side in the current friction modes, :func:`_var_slope`) and multiplied by
+    the saltation matrix at every located friction event (:func:`_saltate`).
 
 The layout constants below (offsets into the packed arrays) are shared with ``pack``,
 which fills the arrays. The integer codes stored in them and compared here -- model,
@@ -104,7 +109,9 @@ Q_MAXSTEPS = 16  # step budget (DoPri5)
 Q_DISC = 17  # 1 if the friction law is discontinuous and the model NLTV (events)
 Q_SSPER = 18  # largest period (in cycles) accepted by the steady-state test
 Q_TAB = 19  # RK4: 1 to tabulate the phase-only coefficients at the step nodes once per run
-NIP = 20
+Q_NVAR = 20  # variational states after the Q_NX states (0, or Q_NX**2: the matrix Phi)
+Q_NOSALT = 21  # variational runs: 1 leaves out the saltation matrices (for tests only)
+NIP = 22
 
 # --------------------------------------------------------------- segment table fields
 F_T0 = 0  # phase at segment start
@@ -141,6 +148,8 @@ R_MU0 = 3
 R_MU1 = 4
 R_EXTRA = 5  # filter: raw rigid-body velocity; ground: rigid-body coordinate s
 NRV = 6
+# variational runs record no samples: REC[k, 0, 0] then holds the smallest relative
+# saltation denominator met (see _saltate; 1 if no event, small for a grazing reversal)
 
 # phase-only coefficients of the right-hand side (``_coeffs``): one row per time
 C_K = 0  # mesh stiffness k, N/m
@@ -313,6 +322,226 @@ def _kl_mag(vs, load, xip, xig, p, fp):
     if mag > fp[4]:
         mag = fp[4]
     return mag
+
+
+@njit(cache=True)
+def _kl_slope(vs, load, xip, xig, p, fp):
+    """d/dV_s of :func:`_kl_mag` (0 where the magnitude is clipped or V_s is in the floor)."""
+    vabs = abs(vs)
+    if not vabs > fp[3]:
+        return 0.0
+    mag = _kl_mag(vs, load, xip, xig, p, fp)
+    if not (mag > 0.0 and mag < fp[4]):
+        return 0.0
+    d = -fp[0] / (_LN10 * vabs)
+    return d if vs > 0.0 else -d
+
+
+@njit(cache=True)
+def _mu_slope(i, vs, ni, xip, xig, p, ip, fp, modes):
+    """d mu_i / d V_s,i of a sliding (or unclassified) pair in the NLTV model."""
+    fr = ip[Q_FRIC]
+    if fr == _FR_ARCTAN:
+        z = vs / fp[1]
+        return fp[0] * _TWO_OVER_PI / (fp[1] * (1.0 + z * z))
+    if fr == _FR_KELLEY_LEMANSKI:
+        m = modes[i]
+        if m == _MODE_UNCLASSIFIED:
+            m = 1 if vs > 0.0 else (-1 if vs < 0.0 else 0)
+        return m * _kl_slope(vs, ni, xip, xig, p, fp)
+    return 0.0  # Coulomb: constant magnitude between events
+
+
+@njit(cache=True)
+def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
+    """d Phi / dt = A Phi into ``dx[nx:]``, after :func:`_state` filled ``dx[:nx]`` and ``aux``.
+
+    ``A`` is the Jacobian of the right-hand side with the friction modes held (Coulomb
+    sliding: constant mu; Filippov sticking: the mu that keeps dV_s/dt = 0, an affine
+    function of the state). Its rows are 0 (d delta/dt = delta'), the acceleration, and for
+    "filter"/"ground" the rigid-body rows; their gradients go to ``aux[8:8 + 3 nx]``
+    (acceleration, du/dt, raw rigid-body acceleration).
+    """
+    nx = ip[Q_NX]
+    k, c, eps, deps, xip0, xip1, xig0, xig1, w0, w1, r0, r1, vk0, vk1 = cf
+    nl = ip[Q_MODEL]
+    rb = ip[Q_RB]
+    nord = ip[Q_FORD]
+    rho = nl == _MODEL_NLTV and rb != _RB_PROJECT
+    iu = -1
+    if rho:
+        iu = 1 + nord if rb == _RB_FILTER else 3
+    me = p[P_ME]
+    mr = p[P_MR]
+    ga = 8  # gradient of the acceleration
+    gd = 8 + nx  # of du/dt (the derivative of the velocity u in V_s)
+    gu = 8 + 2 * nx  # of the raw rigid-body acceleration ("filter")
+    for i in range(3 * nx):
+        aux[8 + i] = 0.0
+    # mesh force
+    aux[ga + 0] = -k / me
+    aux[ga + 1] = -c / me
+    n0 = seg[j, F_N0]
+    n1 = seg[j, F_N1]
+    stuck0 = False
+    stuck1 = False
+    if nl == _MODEL_NLTV:
+        for i in range(2):
+            ni = n0 if i == 0 else n1
+            if not ni > 0.0:
+                continue
+            if modes[i] == _MODE_STICK and ip[Q_FRIC] != _FR_ARCTAN:
+                if i == 0:
+                    stuck0 = True
+                else:
+                    stuck1 = True
+                continue
+            w = w0 if i == 0 else w1
+            r = r0 if i == 0 else r1
+            xip = xip0 if i == 0 else xip1
+            xig = xig0 if i == 0 else xig1
+            s = _mu_slope(i, aux[4 + i], ni, xip, xig, p, ip, fp, modes) * ni
+            if s == 0.0:
+                continue
+            # d mu_i = s/ni (-w e_v - r e_u): friction term f and rigid-body force qr
+            aux[ga + 1] -= s * w * w / me
+            if rho:
+                aux[ga + iu] -= s * w * r / me
+                aux[gu + 1] -= s * r * w / mr
+                aux[gu + iu] -= s * r * r / mr
+    if rho and rb == _RB_GROUND:
+        # Q_sp = -k_t theta_g - c_t theta_g', theta_g = -a_g delta + s / R_g
+        kt = p[P_KT]
+        ct = p[P_CT]
+        ag = p[P_AG]
+        irg = p[P_IRG]
+        q0 = kt * ag
+        q1 = ct * ag
+        q2 = -kt * irg
+        q3 = -ct * irg
+        aux[ga + 0] -= ag * q0 / me
+        aux[ga + 1] -= ag * q1 / me
+        aux[ga + 2] -= ag * q2 / me
+        aux[ga + 3] -= ag * q3 / me
+        aux[gu + 0] += q0 * irg / mr
+        aux[gu + 1] += q1 * irg / mr
+        aux[gu + 2] += q2 * irg / mr
+        aux[gu + 3] += q3 * irg / mr - p[P_CR] / mr
+    if rho:
+        for i in range(nx):
+            aux[gd + i] = aux[gu + i]
+        if rb == _RB_FILTER:
+            wc = p[P_WC]
+            for kk in range(nord):
+                aux[gd + 2 + kk] -= wc * flt[kk]
+    if stuck0 or stuck1:
+        # mu of the stuck pairs solves B mu = -a(x), a affine in x (see _state)
+        tc = p[P_TC]
+        xdot = p[P_PB] / tc
+        wd = xdot * (p[P_AP] - p[P_AG])
+        rd = xdot * (p[P_IRP] + p[P_IRG])
+        rf = 1.0 if rho else 0.0
+        b00 = -n0 * (w0 * w0 / me + rf * r0 * r0 / mr)
+        b01 = -n1 * (w0 * w1 / me + rf * r0 * r1 / mr)
+        b10 = -n0 * (w1 * w0 / me + rf * r1 * r0 / mr)
+        b11 = -n1 * (w1 * w1 / me + rf * r1 * r1 / mr)
+        both = stuck0 and stuck1
+        det = b00 * b11 - b01 * b10
+        regular = both and abs(det) > 1e-12 * abs(b00 * b11)
+        for col in range(nx):
+            # d a_i / d x_col = -wd e_v - w_i d acc - rho (rd e_u + r_i d du)
+            dacc = aux[ga + col]
+            ddu = aux[gd + col] if rho else 0.0
+            ev = 1.0 if col == 1 else 0.0
+            eu = 1.0 if col == iu else 0.0
+            da0 = -wd * ev - w0 * dacc - rf * (rd * eu + r0 * ddu)
+            da1 = -wd * ev - w1 * dacc - rf * (rd * eu + r1 * ddu)
+            dm0 = 0.0
+            dm1 = 0.0
+            if regular:
+                dm0 = (-da0 * b11 + da1 * b01) / det
+                dm1 = (-da1 * b00 + da0 * b10) / det
+            elif both or stuck0:
+                dm0 = -da0 / b00
+            else:
+                dm1 = -da1 / b11
+            ddf = dm0 * n0 * w0 + dm1 * n1 * w1
+            ddq = dm0 * n0 * r0 + dm1 * n1 * r1
+            aux[ga + col] = dacc + ddf / me
+            if rho:
+                aux[gu + col] += ddq / mr
+                aux[gd + col] = ddu + ddq / mr
+    # d Phi / dt = A Phi, column by column
+    for col in range(nx):
+        dx[nx + col] = x[nx + nx + col]  # row 0: Phi[1, col]
+        sa = 0.0
+        for kk in range(nx):
+            sa += aux[ga + kk] * x[nx + kk * nx + col]
+        dx[nx + nx + col] = sa
+        if rho:
+            sd = 0.0
+            for kk in range(nx):
+                sd += aux[gd + kk] * x[nx + kk * nx + col]
+            if rb == _RB_GROUND:
+                dx[nx + 2 * nx + col] = x[nx + 3 * nx + col]
+                dx[nx + 3 * nx + col] = sd
+            else:
+                wc = p[P_WC]
+                for kk in range(nord - 1):
+                    dx[nx + (2 + kk) * nx + col] = wc * x[nx + (3 + kk) * nx + col]
+                dx[nx + (1 + nord) * nx + col] = sd
+                su = 0.0
+                for kk in range(nx):
+                    su += aux[gu + kk] * x[nx + kk * nx + col]
+                dx[nx + (2 + nord) * nx + col] = su
+
+
+@njit(cache=True)
+def _vs_gradient(i, t, x, p, ip, nx, grad):
+    """Gradient of V_s,i in the state into ``grad`` (nx); returns dV_s,i/dt at fixed state."""
+    tc = p[P_TC]
+    tau = t / tc
+    xip = p[P_XIA] + (tau + 1.0 - i) * p[P_PB]
+    xig = p[P_L] - xip
+    for kk in range(nx):
+        grad[kk] = 0.0
+    grad[1] = -(p[P_AP] * xip + p[P_AG] * xig)
+    xdot = p[P_PB] / tc
+    gt = -xdot * (p[P_WG] + p[P_WP]) - xdot * (p[P_AP] - p[P_AG]) * x[1]
+    if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:
+        iu = 1 + ip[Q_FORD] if ip[Q_RB] == _RB_FILTER else 3
+        grad[iu] = -(xip * p[P_IRP] - xig * p[P_IRG])
+        gt -= xdot * (p[P_IRP] + p[P_IRG]) * x[iu]
+    return gt
+
+
+@njit(cache=True)
+def _saltate(i, old, t, x, fm, fp_, p, ip, grad):
+    """Multiply Phi (in ``x[nx:]``) by the saltation matrix of the event of pair ``i``.
+
+    ``fm``, ``fp_``: the right-hand sides before and after the switch at the event state.
+    A Coulomb reversal or the entry into sticking (switching function g = V_s,i):
+    ``S = I + (f+ - f-) n^T / (n^T f- + dg/dt)``, n the gradient of V_s,i. The exit from
+    sticking (|mu| reaching its bound) has f+ = f- there: S = I. Returns the denominator
+    ``n^T f- + dg/dt`` relative to its terms (small: a grazing reversal), or 1.
+    """
+    if old == _MODE_STICK:
+        return 1.0
+    nx = ip[Q_NX]
+    gt = _vs_gradient(i, t, x, p, ip, nx, grad)
+    den = gt
+    scale = abs(gt)
+    for kk in range(nx):
+        den += grad[kk] * fm[kk]
+        scale += abs(grad[kk] * fm[kk])
+    for col in range(nx):
+        nphi = 0.0
+        for kk in range(nx):
+            nphi += grad[kk] * x[nx + kk * nx + col]
+        fac = nphi / den
+        for r in range(nx):
+            x[nx + r * nx + col] += (fp_[r] - fm[r]) * fac
+    return abs(den) / scale if scale > 0.0 else 1.0
 
 
 # ================================================================ right-hand side
@@ -529,6 +758,8 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     elif nl == _MODEL_NLTV and rb == _RB_GROUND:
         dx[2] = x[3]
         dx[3] = du
+    if ip[Q_NVAR] > 0:
+        _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf)
 
 
 _coeffs = njit(cache=True, inline="always")(_coeffs_py)
@@ -582,6 +813,19 @@ def _project_stuck(t, x, j, p, ip, seg, modes):
     w = p[P_AP] * xip + p[P_AG] * xig
     vs = _sliding_velocity(ii, t, x, p, ip)
     x[1] += vs / w
+    if ip[Q_NVAR] > 0:
+        # the derivative of the projection: Phi <- (I + e_v n^T / w) Phi, n = grad V_s
+        nx = ip[Q_NX]
+        iu = -1
+        r = 0.0
+        if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:
+            iu = 1 + ip[Q_FORD] if ip[Q_RB] == _RB_FILTER else 3
+            r = xip * p[P_IRP] - xig * p[P_IRG]
+        for col in range(nx):
+            nphi = -w * x[nx + nx + col]
+            if iu >= 0:
+                nphi -= r * x[nx + iu * nx + col]
+            x[nx + nx + col] += nphi / w
 
 
 @njit(cache=True, inline="always")
@@ -935,7 +1179,7 @@ def _too_big(d, v, thr, vref):
 @njit(cache=True)
 def _steady(n, x, hist, nhist, cmax, cmin, p, ip):
     """Poincare-section test at the end of cycle n: returns the period that fits, or 0."""
-    nx = x.size
+    nx = hist.shape[1]
     p2p = cmax[n] - cmin[n]
     tol = p[P_SSRTOL] * p2p + p[P_SSATOL]
     wv = p[P_VREF]
@@ -962,9 +1206,9 @@ def _steady(n, x, hist, nhist, cmax, cmin, p, ip):
 @njit(cache=True)
 def _shift_hist(x, hist):
     for r in range(hist.shape[0] - 1, 0, -1):
-        for i in range(x.size):
+        for i in range(hist.shape[1]):
             hist[r, i] = hist[r - 1, i]
-    for i in range(x.size):
+    for i in range(hist.shape[1]):
         hist[0, i] = x[i]
 
 
@@ -1159,12 +1403,13 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
         oi_[O_FAIL] = _FAIL_INTERRUPTED
         return
     nx = ip_[Q_NX]
+    nt = nx + ip_[Q_NVAR]  # with the variational states, if any
     nper = max(ip_[Q_SSPER], 1)
-    own = np.zeros((12, nx))  # work vectors, owned here and used through borrowed views
-    ks_ = np.zeros((7, nx))  # stages of the main stepper (row 0: slope at the step start)
-    kt_ = np.zeros((7, nx))  # stages of the event-location trial steps
+    own = np.zeros((12, nt))  # work vectors, owned here and used through borrowed views
+    ks_ = np.zeros((7, nt))  # stages of the main stepper (row 0: slope at the step start)
+    kt_ = np.zeros((7, nt))  # stages of the event-location trial steps
     hist_ = np.zeros((nper, nx))
-    aux_ = np.zeros(8)
+    aux_ = np.zeros(8 + 3 * nx)  # 8 outputs of _state, then the gradients of _var_slope
     usetab = scheme == _SCHEME_RK4 and ip_[Q_TAB] == 1
     nst = _rk4_steps(seg_, ip_) if usetab else 1
     tab_ = np.zeros(3 * NC * nst)
@@ -1217,8 +1462,10 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     elif ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] == _RB_GROUND:
         atolv[2] = p[P_ATOL]
         atolv[3] = p[P_ATOL] * p[P_VREF]
-    for i in range(nx):
+    for i in range(nt):
         x[i] = x0[i]
+    nvar = ip[Q_NVAR]
+    grazing = 1.0  # smallest relative saltation denominator met (variational runs)
 
     tc = p[P_TC]
     thr = p[P_DIV]
@@ -1316,7 +1563,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                         hnew = h
                     h = hnew
                     t1 = t_b if clipped else tcur + hh
-                    for i in range(nx):
+                    for i in range(nt):
                         fn[i] = ks[6, i]
                     if disc and (modes[0] == _MODE_STICK or modes[1] == _MODE_STICK):
                         _project_stuck(t1, xn, j, p, ip, seg, modes)
@@ -1389,7 +1636,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                         modes,
                         aux,
                     )
-                for i in range(nx):
+                for i in range(nt):
                     x[i] = xn[i]
                     kc[i] = fn[i]
                 if _too_big(x[0], x[1], thr, vref):
@@ -1398,10 +1645,19 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     break
                 if ev >= 0:
                     _rhs(tend, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
+                    if nvar > 0:  # keep f- (the switch overwrites scr)
+                        for i in range(nx):
+                            fs[i] = scr[i]
                     old = _switch_mode(ev, tend, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     _record_event(evr, oi, n, tend, ev, old, modes[ev])
                     if modes[ev] == _MODE_STICK:
                         _project_stuck(tend, x, j, p, ip, seg, modes)
+                    if nvar > 0 and ip[Q_NOSALT] == 0:  # Phi jumps by the saltation matrix
+                        _rhs(tend, x, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
+                        gz = _saltate(ev, old, tend, x, fs, ft, p, ip, xs)
+                        if gz < grazing:
+                            grazing = gz
+                        evals += 1
                     _rhs(tend, x, kc, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     evals += 2
                     tcur = tend
@@ -1442,8 +1698,10 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                 break
     if ss and status == _ST_OK and oi[O_PERIOD] == 0:
         status = _ST_NOT_CONVERGED
-    for i in range(nx):
+    for i in range(nt):
         xf[i] = x[i]
+    if nvar > 0:
+        rec[0, 0] = grazing  # variational runs record no samples: the slot is free
     oi[O_STATUS] = status
     oi[O_STEPS] = steps
     oi[O_EVALS] = evals

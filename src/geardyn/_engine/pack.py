@@ -467,6 +467,29 @@ def pack(
     return with_control(batch, spec)
 
 
+def variational(batch: Batch, *, saltation: bool = True) -> Batch:
+    """The batch with the variational equations on: each state carries ``Phi = dx/dx0``.
+
+    ``X0`` gains ``nx**2`` columns holding the identity (row-major); the final ``XF`` then
+    holds ``Phi`` over the run after the state. Nothing is recorded (the record arrays
+    carry the grazing measure, see ``kernels``); the steady-state test is off.
+    ``saltation=False`` leaves out the saltation matrices at friction events: a wrong
+    Jacobian, for the tests that show the term matters.
+    """
+    nx = int(batch.IP[0, K.Q_NX])
+    n = batch.P.shape[0]
+    IP = batch.IP.copy()
+    IP[:, K.Q_NVAR] = nx * nx
+    IP[:, K.Q_NOSALT] = 0 if saltation else 1
+    IP[:, K.Q_SS] = 0
+    IP[:, K.Q_RS] = 0
+    IP[:, K.Q_RC] = 0
+    X0 = np.zeros((n, nx + nx * nx))
+    X0[:, :nx] = batch.X0[:, :nx]
+    X0[:, nx:] = np.eye(nx).ravel()
+    return dataclasses.replace(batch, IP=IP, X0=X0, samples_per_cycle=0, record_cycles=0)
+
+
 def with_control(batch: Batch, spec: RunSpec) -> Batch:
     """The batch with the run-control fields of ``spec`` set: cycle budget, steady-state
     test, record, and the DoPri5 step budget (:func:`step_budget`).
@@ -523,6 +546,7 @@ __all__ = [
     "step_budget",
     "pack",
     "with_control",
+    "variational",
     "friction_code",
     "initial_state",
     "omega_max",

@@ -1,0 +1,240 @@
+"""Periodic orbits as fixed points of the P-cycle map, by damped Newton (private).
+
+The map ``x -> phi_P(x)`` integrates P mesh cycles from phase 0. Its Jacobian is the
+monodromy matrix ``Phi``, integrated with the state by the compiled engine (variational
+runs, :func:`geardyn._engine.pack.variational`): the same steps as the state, the
+saltation matrix at every located friction event. Newton's step solves
+``(Phi - I) dx = -(phi_P(x) - x)``; a backtracking line search on the scaled residual
+(Armijo, halving the step down to 1/64) makes it global enough to start from the LTV
+periodic response. Every point of a batch iterates on its own; each iteration is one
+kernel call on the points still active (parallel over points).
+
+States of the fixed-point problem: ``(delta, delta')`` for the LTV model and "project";
+with ``(s, ds/dt)`` for "ground"; with the n filter states for "filter". The raw
+rigid-body velocity of "filter" is an output that nothing feeds back and that drifts
+(the integral of the mean friction force): it is not part of the orbit and starts at 0.
+
+Residuals and steps are measured in scaled units: displacements by the pair's deflection
+scale, velocities by that times omega_n.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._engine import kernels as K
+from .._engine.pack import Batch, variational
+from .._engine.run import call_kernel
+from ..codes import RigidBodyCode, StatusCode
+
+__all__ = ["MapProblem", "NewtonResult", "orbit_states", "newton"]
+
+#: Armijo constant and the smallest step fraction of the line search
+_ARMIJO = 1e-4
+_LAMBDA_MIN = 1.0 / 64.0
+
+_FIELDS = ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
+
+
+def orbit_states(batch: Batch) -> int:
+    """Number of states of the fixed-point problem (the filter's raw drift left out)."""
+    nx = int(batch.IP[0, K.Q_NX])
+    if int(batch.IP[0, K.Q_RB]) == RigidBodyCode.FILTER and int(batch.IP[0, K.Q_FORD]) > 0:
+        if int(batch.IP[0, K.Q_MODEL]) == int(K._MODEL_NLTV):
+            return nx - 1
+    return nx
+
+
+def state_scale(batch: Batch) -> np.ndarray:
+    """(n, m) scales of the orbit states: m for displacements, m/s for velocities."""
+    m = orbit_states(batch)
+    dref = batch.P[:, K.P_DREF]
+    vref = dref * batch.P[:, K.P_VREF]
+    sc = np.repeat(vref[:, None], m, axis=1)
+    sc[:, 0] = dref
+    if int(batch.IP[0, K.Q_RB]) == RigidBodyCode.GROUND and m == 4:
+        sc[:, 2] = dref
+    return sc
+
+
+@dataclass
+class MapProblem:
+    """The P-cycle map of a packed batch (``batch.cycles`` is P)."""
+
+    batch: Batch
+    scheme: int
+    saltation: bool = True
+
+    def __post_init__(self) -> None:
+        self.var = variational(self.batch, saltation=self.saltation)
+        self.nx = int(self.batch.IP[0, K.Q_NX])
+        self.m = orbit_states(self.batch)
+        self.scale = state_scale(self.batch)
+
+    def __len__(self) -> int:
+        return self.batch.P.shape[0]
+
+    def evaluate(
+        self, x: np.ndarray, idx: np.ndarray, *, jacobian: bool = True
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]:
+        """The map and its Jacobian at states ``x`` (len(idx), m) of the points ``idx``.
+
+        Returns (phi_P(x) (k, m), Phi (k, m, m) or None, status codes (k,), failure codes
+        (k,), grazing measure (k,): the smallest relative saltation denominator met).
+        """
+        src = self.var if jacobian else self.batch
+        sub = dataclasses.replace(
+            src, **{f: getattr(src, f)[idx] for f in _FIELDS}, X0=src.X0[idx].copy()
+        )
+        sub.X0[:, : self.m] = x
+        sub.X0[:, self.m : self.nx] = 0.0  # the filter's raw drift (not fed back)
+        outputs = sub.outputs()
+        oi, rec, xf = outputs[0], outputs[3], outputs[-1]
+        call_kernel(self.scheme, sub.arrays() + outputs, None)
+        px = xf[:, : self.m].copy()
+        jac = None
+        if jacobian:
+            nx = self.nx
+            phi = xf[:, nx:].reshape(-1, nx, nx)
+            jac = phi[:, : self.m, : self.m].copy()
+        graze = rec[:, 0, 0].copy() if jacobian else np.ones(len(idx))
+        return px, jac, oi[:, K.O_STATUS].copy(), oi[:, K.O_FAIL].copy(), graze
+
+
+@dataclass
+class NewtonResult:
+    """Per point: the fixed point, its Jacobian and how Newton ended."""
+
+    x: np.ndarray  # (n, m) state at phase 0 of the last evaluated iterate
+    jac: np.ndarray  # (n, m, m) the monodromy matrix there (NaN if never evaluated)
+    status: np.ndarray  # (n,) StatusCode: OK, NOT_CONVERGED, NOT_FOUND, FAILED
+    reason: list[str]  # (n,) what happened
+    evaluations: np.ndarray  # (n,) map evaluations (each P cycles)
+    iterations: np.ndarray  # (n,) Newton steps accepted
+    residual: np.ndarray  # (n,) scaled |phi_P(x) - x| at x
+    step: np.ndarray  # (n,) scaled size of the last Newton step
+    grazing: np.ndarray  # (n,) smallest relative saltation denominator at x
+
+
+def _norm(r: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(r) / scale, axis=1)
+
+
+def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int) -> NewtonResult:
+    """Damped Newton from the starts ``x0`` (n, m) on every point of ``prob``.
+
+    A point converges when its next Newton step is below ``tol`` (scaled): the iterate and
+    its Jacobian are then returned. A line search that cannot lower the residual even with
+    1/64 of the step, or a singular ``Phi - I``, ends it "not_found"; the evaluation budget
+    "not_converged"; a failed integration at the start "failed".
+    """
+    n, m = len(prob), prob.m
+    scale = prob.scale
+    x = np.array(x0, dtype=float).reshape(n, m)
+    r = np.full((n, m), np.nan)
+    jac = np.full((n, m, m), np.nan)
+    res = np.full(n, np.inf)
+    step = np.full(n, np.inf)
+    graze = np.ones(n)
+    dx = np.zeros((n, m))
+    lam = np.ones(n)
+    status = np.full(n, -1, dtype=np.int64)  # -1: running
+    reason = [""] * n
+    evals = np.zeros(n, dtype=np.int64)
+    iters = np.zeros(n, dtype=np.int64)
+    have = np.zeros(n, dtype=bool)  # an accepted iterate exists
+    trial = x.copy()
+    eye = np.eye(m)
+
+    def newton_step(k: np.ndarray) -> None:
+        """Newton steps of points ``k`` from their accepted iterate; converged ones stop."""
+        a = jac[k] - eye
+        with np.errstate(all="ignore"):
+            cond = np.linalg.cond(a)
+        bad = ~np.isfinite(cond) | (cond > 1e14)
+        good = k[~bad]
+        for i in k[bad]:
+            status[i] = StatusCode.NOT_FOUND
+            reason[i] = (
+                "Phi - I is singular at the iterate (a multiplier at +1): the orbit is not "
+                "isolated (a fold) or the start is degenerate"
+            )
+        if good.size:
+            d = np.linalg.solve(jac[good] - eye, -r[good][..., None])[..., 0]
+            dx[good] = d
+            step[good] = _norm(d, scale[good])
+            done = step[good] < tol
+            for i in good[done]:
+                status[i] = StatusCode.OK
+                reason[i] = f"converged in {iters[i]} Newton steps ({evals[i]} map evaluations)"
+            go = good[~done]
+            lam[go] = 1.0
+            trial[go] = x[go] + dx[go]
+
+    while True:
+        act = np.nonzero(status < 0)[0]
+        if act.size == 0:
+            break
+        over = act[evals[act] >= max_evaluations]
+        for i in over:
+            status[i] = StatusCode.NOT_CONVERGED if have[i] else StatusCode.FAILED
+            reason[i] = (
+                f"no convergence in {max_evaluations} map evaluations (last step "
+                f"{step[i]:.3g}, residual {res[i]:.3g} in scaled units, tol {tol:g})"
+            )
+        act = act[evals[act] < max_evaluations]
+        if act.size == 0:
+            break
+        px, pj, st, fail, gz = prob.evaluate(trial[act], act)
+        evals[act] += 1
+        rt = px - trial[act]
+        ok = (st == StatusCode.OK) & np.all(np.isfinite(pj.reshape(act.size, -1)), axis=1)
+        ok &= np.all(np.isfinite(rt), axis=1)
+        nt = np.where(ok, _norm(np.where(ok[:, None], rt, 0.0), scale[act]), np.inf)
+        first = ~have[act]
+        accept = ok & (first | (nt <= (1.0 - _ARMIJO * lam[act]) * res[act]))
+        # the start itself could not be integrated
+        for q in np.nonzero(first & ~ok)[0]:
+            i = act[q]
+            if st[q] == StatusCode.DIVERGED:
+                status[i] = StatusCode.NOT_FOUND
+                reason[i] = "the response diverges within the period from the start"
+            else:
+                status[i] = StatusCode.FAILED
+                reason[i] = f"the integration from the start failed (failure code {fail[q]})"
+        acc = act[accept]
+        x[acc] = trial[acc]
+        r[acc] = rt[accept]
+        jac[acc] = pj[accept]
+        res[acc] = nt[accept]
+        graze[acc] = gz[accept]
+        iters[acc[have[acc]]] += 1
+        have[acc] = True
+        # rejected trials of running points: shorter step
+        rej = act[~accept & have[act] & (status[act] < 0)]
+        lam[rej] *= 0.5
+        small = rej[lam[rej] < _LAMBDA_MIN]
+        for i in small:
+            status[i] = StatusCode.NOT_FOUND
+            reason[i] = (
+                f"the line search could not lower the residual ({res[i]:.3g}, scaled) even "
+                f"with 1/64 of the Newton step: no orbit near the start"
+            )
+        more = rej[lam[rej] >= _LAMBDA_MIN]
+        trial[more] = x[more] + lam[more, None] * dx[more]
+        if acc.size:
+            newton_step(acc)
+    return NewtonResult(
+        x=x,
+        jac=jac,
+        status=status,
+        reason=reason,
+        evaluations=evals,
+        iterations=iters,
+        residual=res,
+        step=step,
+        grazing=graze,
+    )
