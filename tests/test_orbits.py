@@ -163,7 +163,7 @@ def _fd_map(prob, x, rel=1e-6):
         xs = np.array([x, x])
         xs[0, c] += h
         xs[1, c] -= h
-        px, _, st, _, _ = prob.evaluate(xs, np.array([0, 0]), jacobian=False)
+        px, _, st, *_ = prob.evaluate(xs, np.array([0, 0]), jacobian=False)
         assert np.all(st == 0)
         cols.append((px[0] - px[1]) / (2 * h))
     return np.column_stack(cols)
@@ -183,7 +183,7 @@ def test_arctan_monodromy_matches_finite_differences(baseline, at, rigid_body):
     orb = periodic_orbit(pair, rigid_body=rigid_body, solver=TIGHT)
     b = _batch(pair, rigid_body=rigid_body)
     prob = MapProblem(b, int(TIGHT.scheme))
-    _, jac, st, _, _ = prob.evaluate(orb.state[None, :], np.array([0]))
+    _, jac, st, *_ = prob.evaluate(orb.state[None, :], np.array([0]))
     assert st[0] == 0
     fd = _fd_map(prob, orb.state, rel=1e-5)
     assert _scaled_err(prob, jac[0], fd) < 1e-7
@@ -200,9 +200,9 @@ def test_coulomb_monodromy_needs_the_saltation_matrix(baseline, at, rigid_body):
     b = _batch(pair, rigid_body=rigid_body)
     prob = MapProblem(b, int(TIGHT.scheme))
     x = orb.state
-    _, jac, st, _, _ = prob.evaluate(x[None, :], np.array([0]))
+    _, jac, st, *_ = prob.evaluate(x[None, :], np.array([0]))
     bad = MapProblem(b, int(TIGHT.scheme), saltation=False)
-    _, jac_bad, _, _, _ = bad.evaluate(x[None, :], np.array([0]))
+    _, jac_bad, *_ = bad.evaluate(x[None, :], np.array([0]))
     fd = _fd_map(prob, x)
     assert _scaled_err(prob, jac[0], fd) < 1e-6
     assert _scaled_err(prob, jac_bad[0], fd) > 1e-3
@@ -333,3 +333,32 @@ def test_orbit_roundtrip_and_view(baseline, tmp_path):
 def test_bad_inputs_name_the_field(baseline, kw, field):
     with pytest.raises(geardyn.ParameterError, match=field):
         periodic_orbit(baseline, **kw)
+
+
+def test_orbit_sweep_analysis(baseline, tmp_path):
+    """The sweep analysis gives the verbs' numbers per point, stores its variables and
+    reads them back; a search from a long run turns the 1590 Hz verdict to stable."""
+    import xarray as xr
+
+    f = [900.0, 1590.0]
+    rpm = [baseline.speed_for_mesh_frequency(x) for x in f]
+    an = geardyn.analyses.Orbit(search_cycles=3000)
+    store = tmp_path / "orb.zarr"
+    ds = geardyn.sweep(baseline, ["floquet", an], speed_rpm=rpm, store=store, progress=False)
+    single = [
+        periodic_orbit(baseline.replace(speed_rpm=r), solver=an.solver, tol=an.tol,
+                       max_evaluations=an.max_evaluations, search_cycles=3000)
+        for r in rpm
+    ]  # fmt: skip
+    assert list(ds.orbit_verdict.values) == [o.verdict for o in single]
+    assert list(ds.orbit_verdict.values) == ["stable_orbit", "stable_orbit"]
+    np.testing.assert_array_equal(ds.orbit_spectral_radius.values,
+                                  [o.spectral_radius for o in single])  # fmt: skip
+    np.testing.assert_array_equal(ds.orbit_period.values, [1.0, 2.0])
+    np.testing.assert_array_equal(ds.orbit_stable.values, [1.0, 1.0])
+    assert ds.orbit_p2p.attrs["units"] == "m"
+    back = geardyn.open_sweep(store)
+    assert list(back.orbit_verdict.values) == list(ds.orbit_verdict.values)
+    assert isinstance(back, xr.Dataset)
+    with pytest.raises(geardyn.ParameterError, match="Orbit.search_cycles"):
+        geardyn.analyses.Orbit(search_cycles=-1)

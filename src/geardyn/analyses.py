@@ -22,7 +22,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._model.pair import GearPair
-from .codes import FailureCode, FloquetKind, ModelCode
+from .codes import FailureCode, FloquetKind, ModelCode, OrbitVerdict, StatusCode
 from .errors import ParameterError, build_options, check_int, check_keys
 from .models import Model, Project, RigidBody, make_model, make_rigid_body
 from .solvers import DoPri5, Record, Solver, SteadyState, make_solver, options_dict
@@ -36,6 +36,7 @@ __all__ = [
     "Harmonics",
     "LTV",
     "NLTV",
+    "Orbit",
     "Derived",
     "LDelta",
     "DERIVED",
@@ -461,6 +462,111 @@ class NLTV(_TimeIntegration):
         return make_model("nltv", self.rigid_body)
 
 
+#: orbit verdicts, in the order of their codes (:class:`geardyn.codes.OrbitVerdict`)
+VERDICTS = OrbitVerdict.labels()
+
+
+@dataclass(frozen=True)
+class Orbit(Analysis):
+    """Periodic orbit and the boundedness verdict of each point (:func:`geardyn.periodic_orbits`).
+
+    Variables: ``orbit_verdict`` ("stable_orbit", "unstable_orbit", "no_orbit"),
+    ``orbit_spectral_radius`` (largest |multiplier| of the orbit), ``orbit_stable`` (1 for
+    a stable orbit, 0 for an unstable one, NaN for none), ``orbit_p2p`` (m),
+    ``orbit_period`` (mesh cycles), ``orbit_kind`` (as ``kind``), ``status_orbit``.
+
+    Parameters
+    ----------
+    model : {"nltv", "ltv"}
+    rigid_body : geardyn.models.RigidBody or str
+        NLTV only (default ``Project()``).
+    solver : geardyn.solvers.Solver, str or mapping
+        Default ``DoPri5(rtol=1e-8, atol=1e-14)``: spectral radii to about 1e-6 (against
+        rtol 1e-10 over a 20 x 50 grid of the baseline), at half the cost.
+    tol : float
+        Newton tolerance (scaled state, default 1e-8).
+    max_evaluations : int
+        Map evaluations per search (default 30).
+    search_cycles : int
+        Where the orbit from the LTV start is not stable: the budget of the plain run from
+        rest whose end starts a search for a stable orbit of period 1 or 2 (default 3000;
+        0: no search). See :func:`geardyn.periodic_orbit`.
+    """
+
+    model: str = ModelCode.NLTV.label
+    rigid_body: RigidBody = Project()
+    solver: Solver = DoPri5(rtol=1e-8, atol=1e-14)
+    tol: float = 1e-8
+    max_evaluations: int = 30
+    search_cycles: int = 3000
+    name: ClassVar[str] = "orbit"
+
+    def __post_init__(self) -> None:
+        from .errors import check_real
+
+        object.__setattr__(self, "solver", make_solver(self.solver, field="Orbit.solver"))
+        object.__setattr__(self, "rigid_body", make_rigid_body(self.rigid_body, "Orbit.rigid_body"))
+        if self.model not in (ModelCode.NLTV.label, ModelCode.LTV.label):
+            raise ParameterError("Orbit.model", self.model, "'nltv' or 'ltv'")
+        object.__setattr__(self, "tol", check_real("Orbit.tol", self.tol, lo=0.0, hi=1e-3,
+                                                   lo_open=True))  # fmt: skip
+        object.__setattr__(
+            self, "max_evaluations", check_int("Orbit.max_evaluations", self.max_evaluations, lo=1)
+        )
+        object.__setattr__(
+            self, "search_cycles", check_int("Orbit.search_cycles", self.search_cycles, lo=0)
+        )
+
+    def settings(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"analysis": self.name}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = options_dict(v) if dataclasses.is_dataclass(v) else v
+        return out
+
+    def variables(self):
+        return {
+            "orbit_verdict": Variable(dtype="code", categories=VERDICTS,
+                                      description="boundedness verdict of the periodic orbit"),
+            "orbit_spectral_radius": Variable(units="1",
+                                              description="largest |multiplier| of the orbit"),
+            "orbit_stable": Variable(units="1", description="1: stable orbit, 0: unstable, "
+                                     "NaN: no orbit found"),
+            "orbit_p2p": Variable(units="m", description="peak-to-peak DTE of the orbit"),
+            "orbit_period": Variable(units="1", description="period of the orbit, mesh cycles"),
+            "orbit_kind": Variable(dtype="code", categories=KINDS,
+                                   description="kind of the orbit's largest multiplier"),
+            "status_orbit": Variable(dtype="status", description="periodic-orbit search status"),
+        }  # fmt: skip
+
+    def compute(self, pairs):
+        from ._orbits.orbit import solve, verdicts
+
+        rb = self.rigid_body if self.model == ModelCode.NLTV.label else None
+        _, _, _, _, res, _ = solve(
+            list(pairs), model=self.model, rigid_body=rb, solver=self.solver, tol=self.tol,
+            max_evaluations=self.max_evaluations,
+            search_cycles=self.search_cycles if self.model == ModelCode.NLTV.label else 0,
+        )  # fmt: skip
+        verdict, rho, kind, _ = verdicts(res)
+        found = res.status == StatusCode.OK
+        status = np.array([Status.from_code(int(c)).value for c in res.status], dtype=object)
+        stable = np.where(found, (verdict == OrbitVerdict.STABLE_ORBIT).astype(float), np.nan)
+        return {
+            "orbit_verdict": np.asarray(VERDICTS, dtype=object)[verdict],
+            "orbit_spectral_radius": rho,
+            "orbit_stable": stable,
+            "orbit_p2p": np.where(found, res.p2p, np.nan),
+            "orbit_period": np.where(found, res.period.astype(float), np.nan),
+            "orbit_kind": np.asarray(KINDS, dtype=object)[kind],
+            "status_orbit": status,
+            MESSAGE: np.array([r if s != "ok" else "" for r, s in zip(res.reason, status,
+                                                                       strict=True)], dtype=object),
+            REASON: np.where(status == Status.FAILED.value, FailureCode.UNSPECIFIED.label,
+                             FailureCode.NONE.label).astype(object),
+        }  # fmt: skip
+
+
 # ---------------------------------------------------------------------------
 # derived variables: computed from the variables of other analyses
 # ---------------------------------------------------------------------------
@@ -548,7 +654,7 @@ def register(cls: type[Analysis]) -> type[Analysis]:
     return cls
 
 
-for _cls in (Mesh, Floquet, Harmonics, LTV, NLTV):
+for _cls in (Mesh, Floquet, Harmonics, LTV, NLTV, Orbit):
     register(_cls)
 
 

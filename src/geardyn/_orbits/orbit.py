@@ -278,6 +278,7 @@ def periodic_orbit(
     solver: Solver | None = None,
     tol: float = 1e-10,
     max_evaluations: int = 40,
+    search_cycles: int = 0,
     samples_per_cycle: int = 256,
     divergence: float | None = None,
     event_tol: float = 1e-12,
@@ -306,6 +307,14 @@ def periodic_orbit(
         over the deflection scale, velocities over that times omega_n); in (0, 1e-3].
     max_evaluations : int
         Budget of map evaluations (each ``period`` cycles with the variational equations).
+    search_cycles : int
+        If > 0 and the orbit found from ``initial`` is not stable (or none is found): run
+        the model this many cycles from rest (``DoPri5()``, stopping once periodic with
+        period 1 or 2) and, if the run stays bounded, look for an orbit of period 1, then
+        2, from its end; a stable one found there is returned instead (its message says
+        so). This is what decides boundedness where orbits coexist (an unstable orbit
+        near the LTV solution, a stable one of larger amplitude, or of period 2 past a
+        period doubling). Default 0: no search.
     samples_per_cycle : int
         Samples of the orbit per mesh cycle kept in the result (>= 4).
     divergence : float, optional
@@ -329,6 +338,7 @@ def periodic_orbit(
         solver=solver,
         tol=tol,
         max_evaluations=max_evaluations,
+        search_cycles=search_cycles,
         samples_per_cycle=samples_per_cycle,
         divergence=divergence,
         event_tol=event_tol,
@@ -346,6 +356,7 @@ def periodic_orbits(
     solver: Solver | None = None,
     tol: float = 1e-10,
     max_evaluations: int = 40,
+    search_cycles: int = 0,
     samples_per_cycle: int = 256,
     divergence: float | None = None,
     event_tol: float = 1e-12,
@@ -370,6 +381,7 @@ def periodic_orbits(
         solver=solver,
         tol=tol,
         max_evaluations=max_evaluations,
+        search_cycles=search_cycles,
         divergence=divergence,
         event_tol=event_tol,
     )
@@ -386,9 +398,9 @@ def solve(
     solver: Any = None,
     tol: float = 1e-10,
     max_evaluations: int = 40,
+    search_cycles: int = 0,
     divergence: float | None = None,
     event_tol: float = 1e-12,
-    threads: int | None = None,
 ):
     """Validate, pack and run Newton on every pair; the numbers without result objects.
 
@@ -407,6 +419,7 @@ def solve(
     solver = _check_solver(solver)
     tol = check_real("tol", tol, lo=0.0, hi=1e-3, lo_open=True)
     max_evaluations = check_int("max_evaluations", max_evaluations, lo=1)
+    search_cycles = check_int("search_cycles", search_cycles, lo=0)
     if divergence is not None:
         divergence = check_real("divergence", divergence, lo=0.0, lo_open=True)
     event_tol = check_real("event_tol", event_tol, lo=0.0, lo_open=True)
@@ -435,7 +448,71 @@ def solve(
         batch.X0[:, :m] = start
     prob = MapProblem(batch, int(solver.scheme))
     res = newton(prob, batch.X0[:, :m].copy(), tol=tol, max_evaluations=max_evaluations)
+    if search_cycles:
+        _search(pairs, mdl, spec, res, search_cycles, tol, max_evaluations)
     return pairs, mdl, solver, spec, res, prob
+
+
+def _stable(res, i: int) -> bool:
+    if res.status[i] != StatusCode.OK:
+        return False
+    mu = np.linalg.eigvals(res.jac[i])
+    return classify(mu)[1] == FloquetKind.STABLE
+
+
+def _search(pairs, mdl, spec, res, cycles: int, tol: float, max_evaluations: int) -> None:
+    """Replace, in ``res``, the orbits that are not stable by a stable one found from the
+    end of a plain run, where there is one (period 1, else 2)."""
+    from .._engine.simulation import simulate_many
+    from ..solvers import SteadyState
+
+    need = [i for i in range(len(pairs)) if not _stable(res, i)]
+    if not need:
+        return
+    sub = [pairs[i] for i in need]
+    runs = simulate_many(
+        sub,
+        model=mdl,
+        cycles=cycles,
+        solver=DoPri5(),
+        steady_state=SteadyState(rtol=1e-6, max_period=2),
+        record=Record(samples_per_cycle=0),
+        divergence=spec.divergence,
+        event_tol=spec.event_tol,
+    )
+    m = res.x.shape[1]
+    first = {}
+    for i in need:
+        if res.status[i] == StatusCode.OK:
+            rho = float(np.max(np.abs(np.linalg.eigvals(res.jac[i]))))
+            first[i] = f"an unstable orbit of period {res.period[i]}, spectral radius {rho:.6g}"
+        else:
+            first[i] = f"{Status.from_code(int(res.status[i])).value}: {res.reason[i]}"
+    for i, r in zip(need, runs, strict=True):
+        if r.status not in ("ok", "not_converged"):
+            res.reason[i] += f"; a {cycles}-cycle run from rest ended {str(r.status)!r}"
+    todo = {i: r for i, r in zip(need, runs, strict=True) if r.status in ("ok", "not_converged")}
+    for period in (1, 2):
+        idx = [i for i in todo if not _stable(res, i)]
+        idx = [i for i in idx if todo[i].period in (0, period)]
+        if not idx:
+            continue
+        sp = spec.with_control(None, Record(samples_per_cycle=0), period)
+        batch = pack([pairs[i] for i in idx], sp, None)
+        x0 = np.array([todo[i].final_state[:m] for i in idx])
+        batch.X0[:, :m] = x0
+        prob = MapProblem(batch, int(spec.solver.scheme))
+        got = newton(prob, x0, tol=tol, max_evaluations=max_evaluations)
+        for q, i in enumerate(idx):
+            if not _stable(got, q):
+                continue
+            for f in ("x", "jac", "status", "evaluations", "iterations", "residual", "step",
+                      "grazing", "p2p", "period"):  # fmt: skip
+                getattr(res, f)[i] = getattr(got, f)[q]
+            res.reason[i] = (
+                f"{got.reason[q]}, from the end of a {todo[i].cycles}-cycle run from rest "
+                f"(from the start: {first[i]})"
+            )
 
 
 def verdicts(res) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
@@ -463,14 +540,15 @@ def verdicts(res) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]
 def build(pairs, mdl, solver, spec, res, prob, samples_per_cycle: int) -> list[PeriodicOrbit]:
     """Result objects: verdicts, and one plain period sampled from every found orbit."""
     n = len(pairs)
-    period = spec.cycles
     verdict, rho, kind, mults = verdicts(res)
     m = prob.m
-    found = np.nonzero(res.status == StatusCode.OK)[0]
     trajs: dict[int, Trajectory] = {}
-    if found.size:
-        rec = Record(samples_per_cycle=samples_per_cycle, cycles=period, events=10_000)
-        spec2 = spec.with_control(None, rec, period)
+    for period in np.unique(res.period):
+        found = np.nonzero((res.status == StatusCode.OK) & (res.period == period))[0]
+        if not found.size:
+            continue
+        rec = Record(samples_per_cycle=samples_per_cycle, cycles=int(period), events=10_000)
+        spec2 = spec.with_control(None, rec, int(period))
         sub = [pairs[i] for i in found]
         batch = pack(sub, spec2, None)
         batch.X0[:, :m] = res.x[found]
@@ -485,7 +563,7 @@ def build(pairs, mdl, solver, spec, res, prob, samples_per_cycle: int) -> list[P
         tr = trajs.get(i)
         if tr is not None:
             time, delta, ddot = tr.time, tr.delta, tr.delta_dot
-            vs, mu, p2p = tr.sliding_velocity, tr.mu, tr.peak_to_peak(period)
+            vs, mu, p2p = tr.sliding_velocity, tr.mu, tr.peak_to_peak(int(res.period[i]))
         else:
             time = delta = ddot = np.zeros(0)
             vs = mu = np.zeros((0, 2))
@@ -513,7 +591,7 @@ def build(pairs, mdl, solver, spec, res, prob, samples_per_cycle: int) -> list[P
                 spectral_radius=float(rho[i]),
                 stable=bool(v == OrbitVerdict.STABLE_ORBIT),
                 kind=FloquetKind(int(kind[i])).label,
-                period=period,
+                period=int(res.period[i]),
                 peak_to_peak=float(p2p),
                 time=time,
                 delta=delta,

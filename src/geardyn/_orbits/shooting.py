@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -30,7 +31,7 @@ from .._engine.pack import Batch, variational
 from .._engine.run import call_kernel
 from ..codes import RigidBodyCode, StatusCode
 
-__all__ = ["MapProblem", "NewtonResult", "orbit_states", "newton"]
+__all__ = ["MapProblem", "MapValue", "NewtonResult", "orbit_states", "newton"]
 
 #: Armijo constant and the smallest step fraction of the line search
 _ARMIJO = 1e-4
@@ -60,6 +61,17 @@ def state_scale(batch: Batch) -> np.ndarray:
     return sc
 
 
+class MapValue(NamedTuple):
+    """The P-cycle map at a batch of states."""
+
+    x: np.ndarray  # (k, m) phi_P(x)
+    jac: np.ndarray | None  # (k, m, m) its Jacobian (variational runs)
+    status: np.ndarray  # (k,) StatusCode of the run
+    failure: np.ndarray  # (k,) FailureCode of a failed run
+    grazing: np.ndarray  # (k,) smallest relative saltation denominator met
+    p2p: np.ndarray  # (k,) peak-to-peak delta over the P cycles, m
+
+
 @dataclass
 class MapProblem:
     """The P-cycle map of a packed batch (``batch.cycles`` is P)."""
@@ -77,14 +89,8 @@ class MapProblem:
     def __len__(self) -> int:
         return self.batch.P.shape[0]
 
-    def evaluate(
-        self, x: np.ndarray, idx: np.ndarray, *, jacobian: bool = True
-    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]:
-        """The map and its Jacobian at states ``x`` (len(idx), m) of the points ``idx``.
-
-        Returns (phi_P(x) (k, m), Phi (k, m, m) or None, status codes (k,), failure codes
-        (k,), grazing measure (k,): the smallest relative saltation denominator met).
-        """
+    def evaluate(self, x: np.ndarray, idx: np.ndarray, *, jacobian: bool = True) -> MapValue:
+        """The map and its Jacobian at states ``x`` (len(idx), m) of the points ``idx``."""
         src = self.var if jacobian else self.batch
         sub = dataclasses.replace(
             src, **{f: getattr(src, f)[idx] for f in _FIELDS}, X0=src.X0[idx].copy()
@@ -92,7 +98,7 @@ class MapProblem:
         sub.X0[:, : self.m] = x
         sub.X0[:, self.m : self.nx] = 0.0  # the filter's raw drift (not fed back)
         outputs = sub.outputs()
-        oi, rec, xf = outputs[0], outputs[3], outputs[-1]
+        oi, cmax, cmin, rec, xf = outputs[0], outputs[1], outputs[2], outputs[3], outputs[-1]
         call_kernel(self.scheme, sub.arrays() + outputs, None)
         px = xf[:, : self.m].copy()
         jac = None
@@ -101,7 +107,9 @@ class MapProblem:
             phi = xf[:, nx:].reshape(-1, nx, nx)
             jac = phi[:, : self.m, : self.m].copy()
         graze = rec[:, 0, 0].copy() if jacobian else np.ones(len(idx))
-        return px, jac, oi[:, K.O_STATUS].copy(), oi[:, K.O_FAIL].copy(), graze
+        with np.errstate(all="ignore"):
+            p2p = np.max(cmax, axis=1) - np.min(cmin, axis=1)
+        return MapValue(px, jac, oi[:, K.O_STATUS].copy(), oi[:, K.O_FAIL].copy(), graze, p2p)
 
 
 @dataclass
@@ -117,6 +125,8 @@ class NewtonResult:
     residual: np.ndarray  # (n,) scaled |phi_P(x) - x| at x
     step: np.ndarray  # (n,) scaled size of the last Newton step
     grazing: np.ndarray  # (n,) smallest relative saltation denominator at x
+    p2p: np.ndarray  # (n,) peak-to-peak delta over the period at x, m
+    period: np.ndarray  # (n,) period of the map, mesh cycles
 
 
 def _norm(r: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -139,6 +149,7 @@ def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int
     res = np.full(n, np.inf)
     step = np.full(n, np.inf)
     graze = np.ones(n)
+    p2p = np.full(n, np.nan)
     dx = np.zeros((n, m))
     lam = np.ones(n)
     status = np.full(n, -1, dtype=np.int64)  # -1: running
@@ -188,7 +199,7 @@ def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int
         act = act[evals[act] < max_evaluations]
         if act.size == 0:
             break
-        px, pj, st, fail, gz = prob.evaluate(trial[act], act)
+        px, pj, st, fail, gz, pp = prob.evaluate(trial[act], act)
         evals[act] += 1
         rt = px - trial[act]
         ok = (st == StatusCode.OK) & np.all(np.isfinite(pj.reshape(act.size, -1)), axis=1)
@@ -211,6 +222,7 @@ def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int
         jac[acc] = pj[accept]
         res[acc] = nt[accept]
         graze[acc] = gz[accept]
+        p2p[acc] = pp[accept]
         iters[acc[have[acc]]] += 1
         have[acc] = True
         # rejected trials of running points: shorter step
@@ -237,4 +249,6 @@ def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int
         residual=res,
         step=step,
         grazing=graze,
+        p2p=p2p,
+        period=np.full(n, int(prob.batch.cycles), dtype=np.int64),
     )
