@@ -6,8 +6,9 @@ integrates one mesh cycle from phase 0 (state ``x = (delta, delta')``). It is fo
 chord-Newton iteration ``x <- x + (I - J)^-1 (P(x) - x)`` with ``J`` the exact LTV
 monodromy matrix (``geardyn.floquet``), which is the Jacobian of ``P`` for the LTV model
 and close to it for the NLTV model wherever friction is a small perturbation; one
-iteration costs one integrated cycle. A converged point's own Jacobian is then measured
-by finite differences (two more cycles): if the orbit is not stable (a multiplier on or
+iteration costs one integrated cycle. A converged point's own Jacobian is then integrated
+with it (variational equations and saltation matrices, one cycle; see
+:func:`geardyn._engine.pack.variational`): if the orbit is not stable (a multiplier on or
 outside the unit circle) it is rejected, since a simulation would not settle to it.
 Every point, accepted or not, finally runs the ordinary integration with steady-state
 detection -- from the orbit if it was accepted, from the given start otherwise -- so the
@@ -25,10 +26,12 @@ from .._model.pair import GearPair
 from ..codes import StatusCode
 from ..solvers import Record, Solver
 from . import kernels as K
-from .pack import Batch, check_cost, pack, with_control
+from .pack import Batch, check_cost, pack, variational, with_control
 from .run import call_kernel, execute
 from .spec import RunSpec
 from .trajectory import Trajectory
+
+_FIELDS = ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
 
 
 def _one_cycle(
@@ -39,12 +42,7 @@ def _one_cycle(
     Returns their final states and status codes.
     """
     sub = dataclasses.replace(
-        batch,
-        **{
-            f: getattr(batch, f)[idx]
-            for f in ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
-        },  # fmt: skip
-        X0=batch.X0[idx].copy(),
+        batch, **{f: getattr(batch, f)[idx] for f in _FIELDS}, X0=batch.X0[idx].copy()
     )
     sub.X0[:, :2] = x
     outputs = sub.outputs()
@@ -116,16 +114,17 @@ def periodic_runs(
     accepted = converged.copy()
     idx = np.nonzero(accepted)[0]
     if idx.size:
-        # stability of each accepted orbit: finite-difference Jacobian of the map
-        h = 1e-6 * scale[idx]
-        xs = x[idx]
-        zero = np.zeros(idx.size)
-        p0, s0 = _one_cycle(batch, solver, xs, idx)
-        p1, s1 = _one_cycle(batch, solver, xs + np.column_stack([h[:, 0], zero]), idx)
-        p2, s2 = _one_cycle(batch, solver, xs + np.column_stack([zero, h[:, 1]]), idx)
-        jac = np.stack([(p1 - p0) / h[:, :1], (p2 - p0) / h[:, 1:]], axis=2)
-        fine = (s0 == StatusCode.OK) & (s1 == StatusCode.OK) & (s2 == StatusCode.OK)
-        fine &= np.isfinite(jac).all((1, 2))
+        # stability of each accepted orbit: the exact Jacobian of the map (variational
+        # equations with saltation matrices, one cycle)
+        var = variational(batch)
+        sub = dataclasses.replace(
+            var, **{f: getattr(var, f)[idx] for f in _FIELDS}, X0=var.X0[idx].copy()
+        )
+        sub.X0[:, :2] = x[idx]
+        outputs = sub.outputs()
+        call_kernel(int(solver.scheme), sub.arrays() + outputs, None)
+        jac = outputs[-1][:, 2:].reshape(-1, 2, 2)
+        fine = (outputs[0][:, K.O_STATUS] == StatusCode.OK) & np.isfinite(jac).all((1, 2))
         with np.errstate(all="ignore"):
             rho = np.max(np.abs(np.linalg.eigvals(np.where(fine[:, None, None], jac, 0.0))), 1)
         accepted[idx] = fine & (rho < 1.0 - 1e-9)

@@ -29,7 +29,7 @@ from ..errors import ParameterError, check_int, check_real, checked_keywords
 from ..models import Model, make_model
 from ..solvers import DoPri5, Record, Solver
 from ..status import Status
-from .shooting import MapProblem, newton, orbit_states
+from .shooting import MapProblem, newton
 
 __all__ = ["PeriodicOrbit", "periodic_orbit", "periodic_orbits", "classify", "VERDICTS"]
 
@@ -45,6 +45,11 @@ _VERDICT_TEXT = {
     "plain run leaves it",
     OrbitVerdict.NO_ORBIT: "no orbit found",
 }
+
+
+def _filter_states(model: Model) -> int:
+    rb = getattr(model, "rigid_body", None)
+    return rb.order if rb is not None and rb.code == RigidBodyCode.FILTER else 0
 
 
 def state_names(model: Model, m: int) -> tuple[str, ...]:
@@ -298,7 +303,8 @@ def periodic_orbit(
         doubling).
     initial : "ltv", "static" or a state, optional
         Start of Newton's method: "ltv" (default) the exact periodic state of the LTV model
-        at phase 0; "static" rest at the static deflection; or (delta0 m, delta_dot0 m/s),
+        at phase 0 (one Newton step on the LTV model's affine one-cycle map); "static"
+        rest at the static deflection; or (delta0 m, delta_dot0 m/s),
         or every orbit state (see :attr:`PeriodicOrbit.state`).
     solver : geardyn.solvers.RK4 or DoPri5, optional
         Default ``DoPri5(rtol=1e-11, atol=1e-17)``.
@@ -425,19 +431,10 @@ def solve(
     event_tol = check_real("event_tol", event_tol, lo=0.0, lo_open=True)
     check_cost(pairs, mdl, solver, period * max_evaluations)
     spec = RunSpec(mdl, solver, None, Record(samples_per_cycle=0), period, divergence, event_tol)
-    probe = pack(pairs[:1], spec, None)
-    m = orbit_states(probe)
+    m = len(state_names(mdl, _filter_states(mdl) + 2))
     start = _starts(initial, pairs, m)
     if isinstance(start, str) and start == "ltv":
-        from .._ltv.floquet import periodic_many
-
-        per = periodic_many(pairs)
-        x0 = per.initial_state
-        bad = ~np.all(np.isfinite(x0), axis=1)
-        if bad.any():  # no LTV periodic state (a multiplier at +1): start at rest
-            stat = pack([pairs[i] for i in np.nonzero(bad)[0]], spec, None).X0[:, :2]
-            x0 = x0.copy()
-            x0[bad] = stat
+        x0 = _ltv_start(pairs, spec)
         batch = pack(pairs, spec, [tuple(map(float, r)) for r in x0])
     elif isinstance(start, str):
         batch = pack(pairs, spec, None)
@@ -451,6 +448,28 @@ def solve(
     if search_cycles:
         _search(pairs, mdl, spec, res, search_cycles, tol, max_evaluations)
     return pairs, mdl, solver, spec, res, prob
+
+
+def _ltv_start(pairs: list[GearPair], spec: RunSpec) -> np.ndarray:
+    """(n, 2) periodic states of the LTV model at phase 0, by the engine: its one-cycle
+    map is affine, so one Newton step from rest, ``x0 + (I - M)^-1 (P(x0) - x0)``, is its
+    fixed point (to the solver's accuracy). Rest where ``I - M`` is singular."""
+    from ..models import LTV
+
+    ltv = RunSpec(LTV(), spec.solver, None, Record(samples_per_cycle=0), 1, spec.divergence,
+                  spec.event_tol)  # fmt: skip
+    batch = pack(pairs, ltv, None)
+    prob = MapProblem(batch, int(spec.solver.scheme))
+    x0 = batch.X0[:, :2].copy()
+    val = prob.evaluate(x0, np.arange(len(pairs)))
+    out = x0.copy()
+    a = val.jac - np.eye(2)
+    with np.errstate(all="ignore"):
+        good = (val.status == StatusCode.OK) & (np.abs(np.linalg.det(a)) > 1e-12)
+    if good.any():
+        step = np.linalg.solve(a[good], -(val.x[good] - x0[good])[..., None])[..., 0]
+        out[good] = x0[good] + step
+    return out
 
 
 def _stable(res, i: int) -> bool:
@@ -553,7 +572,8 @@ def build(pairs, mdl, solver, spec, res, prob, samples_per_cycle: int) -> list[P
         batch = pack(sub, spec2, None)
         batch.X0[:, :m] = res.x[found]
         batch.X0[:, m:] = 0.0
-        for i, tr in zip(found, execute(batch, sub, spec2, None), strict=True):
+        threads = 1 if len(sub) == 1 else None
+        for i, tr in zip(found, execute(batch, sub, spec2, threads), strict=True):
             trajs[int(i)] = tr
     names = " ".join(state_names(mdl, m))
     out = []

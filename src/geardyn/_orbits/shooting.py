@@ -99,7 +99,9 @@ class MapProblem:
         sub.X0[:, self.m : self.nx] = 0.0  # the filter's raw drift (not fed back)
         outputs = sub.outputs()
         oi, cmax, cmin, rec, xf = outputs[0], outputs[1], outputs[2], outputs[3], outputs[-1]
-        call_kernel(self.scheme, sub.arrays() + outputs, None)
+        # one point: no parallel launch (its wake-up of idle threads costs more than a
+        # cycle when the other cores are busy)
+        call_kernel(self.scheme, sub.arrays() + outputs, 1 if len(idx) == 1 else None)
         px = xf[:, : self.m].copy()
         jac = None
         if jacobian:
