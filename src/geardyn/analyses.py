@@ -284,8 +284,9 @@ class _TimeIntegration(Analysis):
         ``"shooting"``: as ``"periodic"``, then refine the start to the model's own
         periodic orbit by a chord-Newton iteration on the one-cycle map (Jacobian: the
         exact LTV monodromy), keep it only if the orbit's own multipliers (its exact
-        monodromy, variational equations on the engine) show it stable, and run the steady-state integration from there
-        (needs ``steady_state``; NLTV with the ``Project`` rigid-body treatment only).
+        monodromy, variational equations on the engine) show it stable, and run the
+        steady-state integration from there (needs ``steady_state``; NLTV with the
+        ``Project`` rigid-body treatment only).
     """
 
     cycles: int = 300
