@@ -10,7 +10,7 @@ module             holds
 
 The monodromy matrix of a non-smooth periodic orbit is the product, in time order, of the
 flow Jacobians of its smooth pieces and of one saltation matrix per state-dependent switch
-(docs/conventions.md, section 9.2). The engine integrates it with the state
+(docs/conventions.md §9.2). The engine integrates it with the state
 (``geardyn._engine.kernels``: variational runs); ``saltation`` is the same formula in
 numpy, for any state dimension, used by the tests as the reference.
 
