@@ -138,7 +138,11 @@ def test_an_interrupt_of_the_main_thread_stops_the_kernel_and_the_next_run_works
     assert took < 1.0 + BOUND
     # the kernel thread is free and the next run is not affected by the last one's flag
     tr = gd.simulate(BASE, cycles=3)
-    assert tr.status is Status.OK and tr.cycles == 3
+    # all three cycles ran, and did not fail (an interrupted run fails with the failure
+    # INTERRUPTED); three cycles from rest are still building up, which the growth test
+    # reports as "not_converged"
+    assert tr.cycles == 3 and tr.failure is codes.FailureCode.NONE
+    assert tr.status is Status.NOT_CONVERGED and "still growing" in tr.message
 
 
 def _batch(pair, solver, cycles):

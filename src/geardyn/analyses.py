@@ -429,7 +429,9 @@ class LTV(_TimeIntegration):
     "diverged": its ``p2p_ltv`` is NaN (there is no peak-to-peak of an unbounded
     response) and ``cycles_ltv`` the cycles completed until then. A "failed" point has
     NaN too; its sweep variable ``reason_ltv`` says why. A "not_converged" point keeps
-    the peak-to-peak of its last cycles (bounded, but not settled).
+    the peak-to-peak of its last cycles (bounded, but not settled: the steady-state test did
+    not pass, or the response was still growing at the end of the run, see
+    :func:`geardyn.simulate`).
     """
 
     name: ClassVar[str] = "ltv"

@@ -24,7 +24,9 @@ class Status(StrEnum):
     OK = "ok"
     #: the response grew past the divergence threshold (parametric instability or resonance)
     DIVERGED = "diverged"
-    #: steady state was requested but successive cycles did not agree within the budget
+    #: the response had not settled by the end of the budget: a steady state was requested
+    #: but successive cycles did not agree, or the peak-to-peak was still growing (by more
+    #: than 0.1 % per cycle over the last 8 cycles; see :func:`geardyn.simulate`)
     NOT_CONVERGED = "not_converged"
     #: the periodic solution exists but is unstable (Floquet multiplier outside the unit circle)
     UNSTABLE = "unstable"
@@ -51,7 +53,8 @@ _HINTS = {
     Status.OK: "",
     Status.DIVERGED: "the point is likely parametrically unstable or resonant; check "
     "geardyn.floquet(pair) or add damping",
-    Status.NOT_CONVERGED: "raise the cycle budget or loosen the steady-state tolerance",
+    Status.NOT_CONVERGED: "raise the cycle budget, or loosen the steady-state tolerance if "
+    "one was set",
     Status.UNSTABLE: "a Floquet multiplier lies outside the unit circle; the periodic "
     "response is not what a simulation would settle to",
     Status.FAILED: "the solver broke down; the run's message says what to try",

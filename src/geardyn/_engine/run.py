@@ -41,7 +41,7 @@ from ..status import Status
 from . import kernels as K
 from .pack import Batch, pack
 from .spec import RunSpec
-from .trajectory import Trajectory
+from .trajectory import Trajectory, still_growing
 
 #: what went wrong and what to do, per failure (the step budget has its own message)
 _FAIL = {
@@ -318,6 +318,16 @@ def _message(status: Status, oi: np.ndarray, batch: Batch, k: int, ncyc: int, so
     return f"failed in cycle {ncyc + 1}: {detail}"
 
 
+def _growing(growth: float, k: int, ncyc: int, p2p: float) -> str:
+    """What the growth test measured (trajectory.still_growing), for the message."""
+    return (
+        f"still growing by a factor {growth:.4g} per cycle over the last {k} cycles after "
+        f"{ncyc} cycles (peak-to-peak {p2p:.3g} m in the last cycle): not settled -- a "
+        "transient still building up, or a parametric instability (geardyn.floquet(pair) "
+        "gives the LTV multipliers; a longer run settles or diverges)"
+    )
+
+
 def _failure(status: Status, code: int) -> FailureCode:
     """Why a run failed (NONE unless it did; UNSPECIFIED for a code the kernel should not
     give)."""
@@ -364,13 +374,29 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
     ev = evr[k, : min(nev, batch.event_capacity)]
     events = np.column_stack([ev[:, 0] * tc + ev[:, 1], ev[:, 2], ev[:, 3], ev[:, 4]])
     ncol = min(batch.cycles, ncyc + (1 if stopped else 0))
+    hi, lo = cmax[k, :ncol].copy(), cmin[k, :ncol].copy()
+    message = _message(status, o, batch, k, ncyc, solver)
+    period = int(o[K.O_PERIOD])
+    # "ok" only for a response that is not still growing (trajectory.still_growing); a
+    # run whose steady-state test did not pass says so too if it is still growing
+    growing = None
+    if status in (Status.OK, Status.NOT_CONVERGED):
+        growing = still_growing(hi, lo, ncyc)
+    if growing is not None:
+        p2p = float(hi[ncyc - 1] - lo[ncyc - 1])
+        what = _growing(*growing, ncyc, p2p)
+        if status == Status.OK:
+            message = f"{what}; {Status.NOT_CONVERGED.hint}"
+        else:
+            message = f"no steady state within {ncyc} cycles: {what}; {Status.NOT_CONVERGED.hint}"
+        status, period = Status.NOT_CONVERGED, 0
     return Trajectory(
         pair=pair,
         model=model,
         solver=solver,
         status=status,
         failure=_failure(status, int(o[K.O_FAIL])),
-        message=_message(status, o, batch, k, ncyc, solver),
+        message=message,
         cycles=ncyc,
         time=time,
         phase=phase,
@@ -379,14 +405,14 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         rigid_velocity=data[:, K.R_U].copy(),
         rigid_extra=data[:, K.R_EXTRA].copy(),
         mu=data[:, K.R_MU0 : K.R_MU1 + 1].copy(),
-        cycle_max=cmax[k, :ncol].copy(),
-        cycle_min=cmin[k, :ncol].copy(),
+        cycle_max=hi,
+        cycle_min=lo,
         events=events,
         n_events=nev,
         steps=int(o[K.O_STEPS]),
         rhs_evaluations=int(o[K.O_EVALS]),
         rejected_steps=int(o[K.O_REJECTS]),
-        period=int(o[K.O_PERIOD]),
+        period=period,
         samples_per_cycle=s,
         final_state=xf[k].copy(),
         settings=settings,

@@ -73,7 +73,29 @@ def simulate(
     Returns
     -------
     Trajectory
-        With ``status`` ("ok", "diverged", "not_converged", "failed") and ``message``.
+        With ``status`` and ``message``:
+
+        * "ok": the run used its ``cycles`` (or, with ``steady_state``, stopped once
+          periodic), and its response is not still growing;
+        * "not_converged": the response had not settled. Either the steady-state test
+          did not pass within the budget, or the per-cycle peak-to-peak
+          (``cycle_max - cycle_min``) was still growing at the end: by more than a
+          factor ``1 + 1e-3`` per cycle at each of the last 8 cycles (each compared with
+          the cycle two before, so that a period-2 alternation neither counts as growth
+          nor hides it; fewer cycles for a shorter run, none below 3 cycles). The
+          message then says "still growing by a factor g per cycle over the last k
+          cycles after N cycles", g the geometric mean over those cycles
+          (``growth_per_cycle(8)``), which for a point inside an LTV instability zone is
+          its largest |Floquet multiplier| once the unstable mode dominates. A response
+          still building up (from rest, towards a stable periodic state) that fast is
+          "not_converged" too: it is not settled, and a longer run settles or diverges.
+          A decaying response is never flagged, so "ok" after a fixed window does not
+          mean settled (``steady_state`` tests that). The tolerance: 1e-3 per cycle is
+          far above the integration error of the extrema and above what ``SteadyState``
+          accepts; slower growth needs thousands of cycles to show (``geardyn.floquet``
+          gives the exact multipliers);
+        * "diverged": ``|delta|`` or ``|delta'| / omega_n`` exceeded ``divergence``;
+        * "failed": the solver broke down (``failure`` says why).
 
     Raises
     ------

@@ -24,6 +24,65 @@ from ..status import Status
 
 __all__ = ["Trajectory", "l_delta"]
 
+#: growth test of a run that ends without a stop (see :func:`still_growing`): growth of
+#: the per-cycle peak-to-peak by more than a factor ``1 + GROWTH_TOL`` per cycle ...
+GROWTH_TOL = 1e-3
+#: ... at every cycle of the last ``GROWTH_CYCLES`` (even: see :func:`still_growing`)
+GROWTH_CYCLES = 8
+
+
+def still_growing(
+    cycle_max: NDArray[np.float64], cycle_min: NDArray[np.float64], cycles: int
+) -> tuple[float, int] | None:
+    """The growth test applied to every run the kernel ends "ok" (private to the engine).
+
+    Rule: with ``p2p[n] = cycle_max[n] - cycle_min[n]`` of the ``cycles`` complete cycles
+    and ``k`` = :data:`GROWTH_CYCLES` = 8 (for a run of fewer than 9 cycles the largest
+    even number below ``cycles``; no test below 3 cycles), the response is *still
+    growing* if each of the last ``k`` cycles has a peak-to-peak larger than that of the
+    cycle two before by more than the factor ``(1 + GROWTH_TOL)**2``, i.e. if the growth
+    per cycle exceeds ``1 + GROWTH_TOL`` = 1.001 at every cycle of the window. Cycles two
+    apart are compared so that a period-2 alternation (a period-doubled response, or the
+    growth of a multiplier near -1) is neither taken for growth nor hides it. The growth
+    reported is the geometric mean over the window, ``g = (p2p[-1] / p2p[-1-k]) ** (1/k)``
+    (:meth:`Trajectory.growth_per_cycle` ``(k)``); inside an LTV instability zone, once
+    the unstable mode dominates, it is the largest |Floquet multiplier|.
+
+    Why "at every cycle" and not a mean: a response that settled within the window after
+    a fast start (cycle 0 from rest is often a third smaller than the next) has a large
+    mean growth over the window and none at its end; a sustained growth grows at each
+    cycle. Why 1e-3 per cycle over 8 cycles: a response growing at that rate changes by
+    0.8 % over the window, orders of magnitude above the integration error of the
+    per-cycle extrema (of the order of the solver's rtol, 1e-6 or finer) and above the
+    per-cycle change the steady-state test accepts (``SteadyState`` default rtol 1e-6), so
+    a settled response is never flagged; a slower growth (a multiplier below 1.001) needs
+    more than 6900 cycles to grow by a factor 1000, which no window shows -- the exact
+    multipliers (:func:`geardyn.floquet`) resolve those.
+
+    The test is about the response's growth, not its cause: a response still building up
+    from rest towards a stable periodic state, its peak-to-peak still rising by more than
+    0.1 % per cycle at every one of the last 8 cycles, is "still growing" as much as one
+    inside an instability zone: neither has settled, and a longer run tells them apart
+    (a transient settles; an LTV instability diverges, an NLTV one diverges or saturates
+    at a bounded state). A decaying or fluctuating response (some
+    cycle not above the one two before) is never flagged.
+
+    Returns
+    -------
+    (g, k) if the response is still growing, else None.
+    """
+    done = min(int(cycles), cycle_max.size, cycle_min.size)
+    k = min(GROWTH_CYCLES, done - 1)
+    k -= k % 2
+    if k < 2:
+        return None
+    p2p = np.asarray(cycle_max[done - 1 - k : done] - cycle_min[done - 1 - k : done], dtype=float)
+    if not (np.all(np.isfinite(p2p)) and np.all(p2p > 0)):
+        return None
+    if not np.all(p2p[2:] > (1.0 + GROWTH_TOL) ** 2 * p2p[:-2]):
+        return None
+    return float((p2p[-1] / p2p[0]) ** (1.0 / k)), k
+
 
 @dataclass(frozen=True, eq=False)
 class Trajectory:
@@ -106,6 +165,10 @@ class Trajectory:
             what = f"growth={self.growth_per_cycle():.4g} per cycle"
         elif self.status == Status.FAILED:
             what = f"failure={self.failure.label!r}"
+        elif self.status == Status.NOT_CONVERGED:
+            what = (
+                f"p2p={self.peak_to_peak():.4g} m, growth={self.growth_per_cycle(8):.4g} per cycle"
+            )
         else:
             what = f"p2p={self.peak_to_peak():.4g} m"
         return (
@@ -154,6 +217,11 @@ class Trajectory:
         from a linear instability it approaches the largest |Floquet multiplier|
         (the mean over several cycles evens out the alternation of a period-doubling
         growth). Dimensionless; NaN if fewer than two cycles were completed.
+
+        ``growth_per_cycle(8)`` is the growth a run that is still growing at its end
+        reports (status "not_converged", see :func:`geardyn.simulate`): for a point
+        inside an instability zone, run long enough for the unstable mode to dominate, it
+        is the largest |Floquet multiplier| too.
 
         Parameters
         ----------
