@@ -68,6 +68,11 @@ class Batch:
     record_cycles: int
     event_capacity: int
 
+    def take(self, idx: np.ndarray) -> Batch:
+        """The batch of the points ``idx`` only (copies)."""
+        per_point = ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "X0", "steps_per_cycle")
+        return dataclasses.replace(self, **{f: getattr(self, f)[idx].copy() for f in per_point})
+
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The input arrays of the kernel, in its order (P, IP, SEG, KF, EF, FP, FLT, X0)."""
         return self.P, self.IP, self.SEG, self.KF, self.EF, self.FP, self.FLT, self.X0

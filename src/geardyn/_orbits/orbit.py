@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from .._engine.pack import check_cost, pack
+from .._engine.pack import check_cost, pack, with_control
 from .._engine.run import execute
 from .._engine.spec import RunSpec
 from .._engine.trajectory import Trajectory
@@ -569,7 +569,8 @@ def build(pairs, mdl, solver, spec, res, prob, samples_per_cycle: int) -> list[P
         rec = Record(samples_per_cycle=samples_per_cycle, cycles=int(period), events=10_000)
         spec2 = spec.with_control(None, rec, int(period))
         sub = [pairs[i] for i in found]
-        batch = pack(sub, spec2, None)
+        # the packed problem with another record and budget (no second packing)
+        batch = with_control(prob.batch.take(found), spec2)
         batch.X0[:, :m] = res.x[found]
         batch.X0[:, m:] = 0.0
         threads = 1 if len(sub) == 1 else None

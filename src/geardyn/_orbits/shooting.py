@@ -20,7 +20,6 @@ scale, velocities by that times omega_n.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -36,8 +35,6 @@ __all__ = ["MapProblem", "MapValue", "NewtonResult", "orbit_states", "newton"]
 #: Armijo constant and the smallest step fraction of the line search
 _ARMIJO = 1e-4
 _LAMBDA_MIN = 1.0 / 64.0
-
-_FIELDS = ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
 
 
 def orbit_states(batch: Batch) -> int:
@@ -91,10 +88,7 @@ class MapProblem:
 
     def evaluate(self, x: np.ndarray, idx: np.ndarray, *, jacobian: bool = True) -> MapValue:
         """The map and its Jacobian at states ``x`` (len(idx), m) of the points ``idx``."""
-        src = self.var if jacobian else self.batch
-        sub = dataclasses.replace(
-            src, **{f: getattr(src, f)[idx] for f in _FIELDS}, X0=src.X0[idx].copy()
-        )
+        sub = (self.var if jacobian else self.batch).take(idx)
         sub.X0[:, : self.m] = x
         sub.X0[:, self.m : self.nx] = 0.0  # the filter's raw drift (not fed back)
         outputs = sub.outputs()
