@@ -227,3 +227,25 @@ def test_toml_errors_name_the_key(tmp_path, text, pattern):
     path.write_text(text)
     with pytest.raises(geardyn.ConfigError, match=pattern):
         geardyn.GearPair.from_toml(path)
+
+
+def test_backlash_field(tmp_path):
+    """GearPair.backlash: None by default (the linear mesh), >= 0 m, through replace, dicts
+    and TOML; the linear-mesh analyses refuse a pair with one, naming the field."""
+    base = geardyn.GearPair.vaishya_singh_2001()
+    assert base.backlash is None
+    p = base.replace(backlash=100e-6)
+    assert p.backlash == 100e-6
+    assert geardyn.GearPair.from_dict(p.to_dict()) == p
+    assert "backlash" not in base.to_dict()
+    f = tmp_path / "pair.toml"
+    f.write_text('preset = "vaishya_singh_2001"\nbacklash = 5e-5\n')
+    assert geardyn.GearPair.from_toml(f).backlash == 5e-5
+    assert base.replace(backlash=0.0).backlash == 0.0
+    for bad in (-1e-6, float("nan"), "1e-4"):
+        with pytest.raises(geardyn.ParameterError, match="GearPair.backlash"):
+            base.replace(backlash=bad)
+    with pytest.raises(geardyn.ParameterError, match=r"floquet\(pair\).backlash"):
+        geardyn.floquet(p)
+    with pytest.raises(geardyn.ParameterError, match=r"floquet_many\(pairs\[1\]\).backlash"):
+        geardyn.floquet_many([base, p])

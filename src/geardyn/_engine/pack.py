@@ -351,6 +351,13 @@ def pack(
     beta = butterworth_coefficients(ford) if ford else ()
 
     for k, (pair, cyc) in enumerate(zip(pairs, cycs, strict=True)):
+        if pair.backlash is not None:
+            raise ParameterError(
+                "GearPair.backlash" + (f" (pairs[{k}])" if n > 1 else ""),
+                pair.backlash,
+                "None for the time-integration engine of this version",
+                "contact loss is not integrated yet; pass pair.replace(backlash=None)",
+            )
         g = _geometry(pair)
         tc = cyc.t_c
         knots = np.r_[np.asarray(cyc.breakpoints), 1.0]

@@ -93,6 +93,11 @@ class GearPair:
         Friction law mu(V_s).
     static_te : StaticTE
         Unloaded static transmission error epsilon(t).
+    backlash : float, optional
+        Backlash b, m along the line of action (>= 0). ``None`` (default): the teeth never
+        separate (the paper's linear mesh). A number: the drive flanks are in contact for
+        ``x = delta - eps > 0``, the teeth apart for ``-b <= x <= 0``, the back flanks in
+        contact for ``x < -b`` (``docs/conventions.md`` §9.1).
     torque : float
         Input torque on the pinion T_p, N m, > 0.
     speed_rpm : float
@@ -116,6 +121,7 @@ class GearPair:
     damping_ratio: float = 0.01
     friction: FrictionLaw = field(default_factory=Coulomb)
     static_te: StaticTE = field(default_factory=StaticTE)
+    backlash: float | None = None
     torque: float
     speed_rpm: float
     _derived: frozenset[str] = field(default=frozenset(), repr=False, compare=False)
@@ -213,7 +219,8 @@ class GearPair:
                 setf(name, _OPERATING[name](val))
 
         # mesh, friction, operation
-        for name in ("stiffness", "friction", "static_te", "damping_ratio", "torque", "speed_rpm"):
+        for name in ("stiffness", "friction", "static_te", "damping_ratio", "torque", "speed_rpm",
+                     "backlash"):  # fmt: skip
             setf(name, _OPERATING[name](getattr(self, name)))
         self._check_combined()
         object.__setattr__(self, "_derived", frozenset(derived))
@@ -589,6 +596,7 @@ _OPERATING: dict[str, Any] = {
     "stiffness": _instance("stiffness", StiffnessModel, "a geardyn.stiffness model"),
     "friction": _instance("friction", FrictionLaw, "a geardyn.friction law"),
     "static_te": _instance("static_te", StaticTE, "a geardyn.StaticTE"),
+    "backlash": lambda v: None if v is None else check_real("GearPair.backlash", v, lo=0.0),
 }
 _FIELD_NAMES = frozenset(f.name for f in dataclasses.fields(GearPair) if f.name != "_derived")
 #: cached values that depend on operating fields (the geometric ones do not)

@@ -15,7 +15,19 @@ from .pair import GearPair
 def check_pair(func: str, pair: Any) -> GearPair:
     if not isinstance(pair, GearPair):
         raise ParameterError(f"{func}(pair)", pair, "a geardyn.GearPair")
+    _linear_mesh(f"{func}(pair)", pair)
     return pair
+
+
+def _linear_mesh(where: str, pair: GearPair) -> None:
+    """The exact LTV analyses and harmonic balance are of the linear mesh (no contact loss)."""
+    if pair.backlash is not None:
+        raise ParameterError(
+            f"{where}.backlash",
+            pair.backlash,
+            "None for this analysis, which is of the linear mesh (the teeth never separate)",
+            "pass pair.replace(backlash=None) for the linear-mesh result",
+        )
 
 
 def check_choice(field: str, value: Any, choices: Iterable[str]) -> str:
@@ -54,6 +66,7 @@ def check_pairs(func: str, pairs: Any) -> list[GearPair]:
     for i, p in enumerate(out):
         if not isinstance(p, GearPair):
             raise ParameterError(f"{func}(pairs[{i}])", p, "a geardyn.GearPair")
+        _linear_mesh(f"{func}(pairs[{i}])", p)
     return out
 
 
