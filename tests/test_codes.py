@@ -57,6 +57,7 @@ FROZEN = {
         "FAILED": 4,
     },
     codes.OrbitVerdict: {"STABLE_ORBIT": 0, "UNSTABLE_ORBIT": 1, "NO_ORBIT": 2},
+    codes.ContactState: {"APART": 0, "DRIVE": 1, "BACK": 2},
 }
 
 #: prefix of the kernels' int aliases -> their enum
@@ -70,6 +71,7 @@ ALIASES = {
     "_SCHEME_": codes.Scheme,
     "_ST_": codes.StatusCode,
     "_FAIL_": codes.FailureCode,
+    "_CS_": codes.ContactState,
 }
 
 

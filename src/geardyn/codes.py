@@ -19,6 +19,7 @@ used for it in the API, TOML files, the command line and datasets (``Scheme.DOPR
 :class:`FailureCode`   why a run or a sweep point ``FAILED`` (a sweep's ``reason`` variables)
 :class:`FloquetKind`   Floquet classification of the LTV model (:func:`geardyn.floquet`)
 :class:`OrbitVerdict`  boundedness verdict of a periodic orbit (:func:`geardyn.periodic_orbit`)
+:class:`ContactState`  which flanks touch, with a backlash (kernel state, event log, records)
 =====================  ==================================================================
 
 The values never change: stored results keep their meaning, and the compiled kernels
@@ -43,6 +44,7 @@ __all__ = [
     "FailureCode",
     "FloquetKind",
     "OrbitVerdict",
+    "ContactState",
 ]
 
 
@@ -198,3 +200,18 @@ class OrbitVerdict(Code):
     UNSTABLE_ORBIT = 1
     #: no orbit found near the start
     NO_ORBIT = 2
+
+
+class ContactState(Code):
+    """Which flanks are in contact (``GearPair.backlash`` set; docs/conventions.md §9.1).
+
+    Recorded per sample (``Trajectory.contact``) and in the event log (tooth-pair index 2
+    marks a contact event, with the states before and after).
+    """
+
+    #: the teeth apart, -b <= delta - eps <= 0
+    APART = 0
+    #: the drive flanks in contact, delta - eps > 0
+    DRIVE = 1
+    #: the back (coast) flanks in contact, delta - eps < -b
+    BACK = 2

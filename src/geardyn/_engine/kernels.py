@@ -45,6 +45,7 @@ from numba import carray, njit, prange, types
 from numba.extending import intrinsic
 
 from ..codes import (
+    ContactState,
     FailureCode,
     FrictionCode,
     FrictionMode,
@@ -86,7 +87,10 @@ P_H0 = 25  # DoPri5 initial step, s
 P_FW = 26  # face width, m (Kelley-Lemanski)
 P_HMIN = 27  # DoPri5 smallest step, s
 P_CR = 28  # ground: damping of the rigid-body coordinate, N s/m
-NP = 29
+P_BL = 29  # backlash b, m (Q_BL = 1)
+P_XIAB = 30  # xi_A + xi_B, m: a back-flank contact is at xi_A + xi_B - xi_p (drive position)
+P_NTOT = 31  # total normal load N = T_p / R_p, N (the shares are N_i / N)
+NP = 32
 
 # ------------------------------------------------------------------- int parameters IP
 Q_MODEL = 0  # ModelCode
@@ -111,7 +115,8 @@ Q_SSPER = 18  # largest period (in cycles) accepted by the steady-state test
 Q_TAB = 19  # RK4: 1 to tabulate the phase-only coefficients at the step nodes once per run
 Q_NVAR = 20  # variational states after the Q_NX states (0, or Q_NX**2: the matrix Phi)
 Q_NOSALT = 21  # variational runs: 1 leaves out the saltation matrices (for tests only)
-NIP = 22
+Q_BL = 22  # 1: contact loss with the backlash P_BL (docs/conventions.md §9.1); 0: linear mesh
+NIP = 23
 
 # --------------------------------------------------------------- segment table fields
 F_T0 = 0  # phase at segment start
@@ -127,7 +132,9 @@ F_MU = 9  # RK4: uniform steps
 F_GR = 10  # RK4: StepGrading of the segment
 F_HG = 11  # RK4: smallest graded step, s (steps grow by 2 away from the graded end)
 F_GL = 12  # RK4: total length of the graded steps, s
-NSF = 13
+F_B0 = 13  # sign of the kinematic sliding velocity of back-flank pair 0 on the segment
+F_B1 = 14  # of back-flank pair 1
+NSF = 15
 
 # --------------------------------------------------------------- integer outputs OI
 O_STATUS = 0  # StatusCode
@@ -147,7 +154,9 @@ R_U = 2  # rigid-body velocity used in the sliding velocity (filtered, or ds/dt)
 R_MU0 = 3
 R_MU1 = 4
 R_EXTRA = 5  # filter: raw rigid-body velocity; ground: rigid-body coordinate s
-NRV = 6
+R_CONTACT = 6  # ContactState (DRIVE without a backlash)
+R_W = 7  # mesh force W, N
+NRV = 8
 # variational runs record no samples: REC[k, 0, 0] then holds the smallest relative
 # saltation denominator met (see _saltate; 1 if no event, small for a grazing reversal)
 
@@ -167,6 +176,21 @@ C_R1 = 11
 C_V0 = 12  # kinematic sliding velocity xi_g Omega_g - xi_p Omega_p, m/s
 C_V1 = 13
 NC = 14
+
+# entries of the auxiliary outputs ``aux`` of ``_state`` (see there) after the first 8
+A_X = 8  # x = delta - eps, m
+A_XD = 9  # dx/dt, m/s
+A_W = 10  # mesh force W, N (k (delta - eps) + c (delta' - eps') without a backlash)
+A_GC = 11  # contact event function: > 0 while the contact state is consistent
+A_CS = 12  # the contact state (ContactState; DRIVE without a backlash)
+A_VAR = 13  # first of the 3 nx gradients of _var_slope
+NA = 13  # auxiliary entries before the gradients
+
+# per-cycle contact statistics CCON (backlash runs): time apart (s), drive and back impacts
+K_APART = 0
+K_DRIVE = 1
+K_BACK = 2
+NK = 3
 
 # ------------------------------------------------------------------------ codes
 # The codes of geardyn.codes as plain ints: numba types every IntEnum member as a type of
@@ -198,6 +222,10 @@ _FAIL_STEP_UNDERFLOW = int(FailureCode.STEP_UNDERFLOW)
 _FAIL_STEP_BUDGET = int(FailureCode.STEP_BUDGET)
 _FAIL_EVENT_STORM = int(FailureCode.EVENT_STORM)
 _FAIL_INTERRUPTED = int(FailureCode.INTERRUPTED)
+_CS_APART = int(ContactState.APART)
+_CS_DRIVE = int(ContactState.DRIVE)
+_CS_BACK = int(ContactState.BACK)
+_NO_CONTACT_MODEL = -1  # kernel only: no contact model (the linear mesh, GearPair.backlash None)
 
 _TWO_PI = 2.0 * math.pi
 _TWO_OVER_PI = 2.0 / math.pi
@@ -359,7 +387,7 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     ``A`` is the Jacobian of the right-hand side with the friction modes held (Coulomb
     sliding: constant mu; Filippov sticking: the mu that keeps dV_s/dt = 0, an affine
     function of the state). Its rows are 0 (d delta/dt = delta'), the acceleration, and for
-    "filter"/"ground" the rigid-body rows; their gradients go to ``aux[8:8 + 3 nx]``
+    "filter"/"ground" the rigid-body rows; their gradients go to ``aux[A_VAR:A_VAR + 3 nx]``
     (acceleration, du/dt, raw rigid-body acceleration).
     """
     nx = ip[Q_NX]
@@ -373,11 +401,11 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
         iu = 1 + nord if rb == _RB_FILTER else 3
     me = p[P_ME]
     mr = p[P_MR]
-    ga = 8  # gradient of the acceleration
-    gd = 8 + nx  # of du/dt (the derivative of the velocity u in V_s)
-    gu = 8 + 2 * nx  # of the raw rigid-body acceleration ("filter")
+    ga = A_VAR  # gradient of the acceleration
+    gd = A_VAR + nx  # of du/dt (the derivative of the velocity u in V_s)
+    gu = A_VAR + 2 * nx  # of the raw rigid-body acceleration ("filter")
     for i in range(3 * nx):
-        aux[8 + i] = 0.0
+        aux[A_VAR + i] = 0.0
     # mesh force
     aux[ga + 0] = -k / me
     aux[ga + 1] = -c / me
@@ -612,13 +640,58 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
 
     ``aux`` receives: 0, 1 friction coefficients mu_i; 2, 3 the Filippov bound of each
     pair (discontinuous laws); 4, 5 the sliding velocities V_s,i; 6 the friction term f
-    (N); 7 the rigid-body generalised friction force (N; "filter" and "ground" only).
+    (N); 7 the rigid-body generalised friction force (N; "filter" and "ground" only);
+    ``A_X``, ``A_XD`` x = delta - eps and its rate; ``A_W`` the mesh force; ``A_GC`` the
+    contact event function (backlash runs).
+
+    With a backlash (``Q_BL``) the mesh force and the friction loads follow the contact
+    state ``modes[2]`` (docs/conventions.md §9.1): the loads are the shares N_i / N of the
+    compressive flank load, and on the back flank the contact positions are mirrored.
     """
     tc = p[P_TC]
     k, c, eps, deps, xip0, xip1, xig0, xig1, w0, w1, cr0, cr1, vs0, vs1 = cf
     delta = x[0]
     v = x[1]
-    fmesh = k * (delta - eps) + c * (v - deps)
+    xr = delta - eps
+    xrd = v - deps
+    fmesh = k * xr + c * xrd
+    n0 = seg[j, F_N0]
+    n1 = seg[j, F_N1]
+    back = False
+    if ip[Q_BL] == 1:
+        cs = modes[2]
+        bl = p[P_BL]
+        lf = 0.0
+        if cs == _CS_DRIVE:
+            lf = fmesh if fmesh > 0.0 else 0.0
+            aux[A_GC] = xr
+        elif cs == _CS_BACK:
+            fmesh = k * (xr + bl) + c * xrd
+            lf = -fmesh if fmesh < 0.0 else 0.0
+            aux[A_GC] = -(xr + bl)
+            back = True
+        else:
+            fmesh = 0.0
+            aux[A_GC] = -xr if -xr < xr + bl else xr + bl
+        sh = lf / p[P_NTOT]
+        n0 = n0 * sh
+        n1 = n1 * sh
+        if back:  # the back flank's contact positions (mirrored along the path)
+            xip0 = p[P_XIAB] - xip0
+            xip1 = p[P_XIAB] - xip1
+            xig0 = p[P_L] - xip0
+            xig1 = p[P_L] - xip1
+            w0 = p[P_AP] * xip0 + p[P_AG] * xig0
+            w1 = p[P_AP] * xip1 + p[P_AG] * xig1
+            if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:
+                cr0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
+                cr1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
+            vs0 = xig0 * p[P_WG] - xip0 * p[P_WP]
+            vs1 = xig1 * p[P_WG] - xip1 * p[P_WP]
+    aux[A_X] = xr
+    aux[A_XD] = xrd
+    aux[A_W] = fmesh
+    aux[A_CS] = modes[2] if ip[Q_BL] == 1 else _CS_DRIVE
     nl = ip[Q_MODEL]
     rb = ip[Q_RB]
     fr = ip[Q_FRIC]
@@ -633,8 +706,6 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     me = p[P_ME]
     mr = p[P_MR]
 
-    n0 = seg[j, F_N0]
-    n1 = seg[j, F_N1]
     r0 = cr0  # zero unless rho > 0: the rigid-body velocity enters V_s
     r1 = cr1
     if nl == _MODEL_NLTV:
@@ -666,7 +737,7 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
                 g0 = _kl_mag(vs, ni, xip, xig, p, fp)
             aux[2 + i] = g0
             if nl == _MODEL_LTV:
-                mu = seg[j, F_S0 + i] * g0
+                mu = seg[j, (F_B0 if back else F_S0) + i] * g0
             else:
                 m = modes[i]
                 if m == _MODE_STICK:
@@ -710,7 +781,7 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
 
     if stuck0 or stuck1:
         # Filippov sliding mode: mu of the stuck pairs keeps dV_s/dt = 0
-        xdot = p[P_PB] / tc
+        xdot = -p[P_PB] / tc if back else p[P_PB] / tc
         vkd = -xdot * (p[P_WG] + p[P_WP])
         wd = xdot * (p[P_AP] - p[P_AG])
         rd = xdot * (p[P_IRP] + p[P_IRG])
@@ -778,10 +849,21 @@ _rhs_inl = njit(cache=True, inline="always")(_rhs_py)
 
 
 @njit(cache=True, inline="always")
-def _sliding_velocity(i, t, x, p, ip):
-    """V_s of pair ``i`` at local time ``t`` and state ``x`` (NLTV)."""
-    tau = t / p[P_TC]
-    xip = p[P_XIA] + (tau + 1.0 - i) * p[P_PB]
+def _position(i, t, p, back):
+    """xi_p of pair ``i`` at local time ``t`` on the drive flank, or on the back flank."""
+    xip = p[P_XIA] + (t / p[P_TC] + 1.0 - i) * p[P_PB]
+    return p[P_XIAB] - xip if back else xip
+
+
+@njit(cache=True, inline="always")
+def _on_back(ip, modes):
+    return ip[Q_BL] == 1 and modes[2] == _CS_BACK
+
+
+@njit(cache=True, inline="always")
+def _sliding_velocity(i, t, x, p, ip, back):
+    """V_s of pair ``i`` at local time ``t`` and state ``x`` (NLTV), on the flank in contact."""
+    xip = _position(i, t, p, back)
     xig = p[P_L] - xip
     vs = xig * p[P_WG] - xip * p[P_WP]
     if ip[Q_MODEL] == _MODEL_NLTV:
@@ -799,6 +881,8 @@ def _sliding_velocity(i, t, x, p, ip):
 @njit(cache=True)
 def _project_stuck(t, x, j, p, ip, seg, modes):
     """Put V_s of a single stuck pair back onto zero by adjusting d delta/dt."""
+    if ip[Q_BL] == 1 and modes[2] == _CS_APART:
+        return
     ns = 0
     ii = -1
     for i in range(2):
@@ -807,11 +891,11 @@ def _project_stuck(t, x, j, p, ip, seg, modes):
             ii = i
     if ns != 1:
         return
-    tau = t / p[P_TC]
-    xip = p[P_XIA] + (tau + 1.0 - ii) * p[P_PB]
+    back = _on_back(ip, modes)
+    xip = _position(ii, t, p, back)
     xig = p[P_L] - xip
     w = p[P_AP] * xip + p[P_AG] * xig
-    vs = _sliding_velocity(ii, t, x, p, ip)
+    vs = _sliding_velocity(ii, t, x, p, ip, back)
     x[1] += vs / w
     if ip[Q_NVAR] > 0:
         # the derivative of the projection: Phi <- (I + e_v n^T / w) Phi, n = grad V_s
@@ -830,7 +914,10 @@ def _project_stuck(t, x, j, p, ip, seg, modes):
 
 @njit(cache=True, inline="always")
 def _gval(i, modes, aux):
-    """Event function of pair ``i``: > 0 while its friction mode is consistent."""
+    """Event function of pair ``i``: > 0 while its friction mode is consistent; ``i = 2``:
+    the contact event function (backlash runs)."""
+    if i == 2:
+        return aux[A_GC]
     if modes[i] == _MODE_STICK:
         return aux[2 + i] - abs(aux[i])
     if modes[i] == _MODE_POSITIVE:
@@ -863,7 +950,10 @@ def _try_stick(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
 
 @njit(cache=True)
 def _segment_modes(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """Classify the friction mode of each pair at the start of segment ``j``."""
+    """Classify the friction mode of each pair at the start of segment ``j`` (none while the
+    teeth are apart)."""
+    if ip[Q_BL] == 1 and modes[2] == _CS_APART:
+        return
     for i in range(2):
         if not seg[j, F_N0 + i] > 0.0:
             modes[i] = _MODE_UNCLASSIFIED
@@ -874,7 +964,7 @@ def _segment_modes(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
             if abs(aux[i]) > aux[2 + i] * (1.0 + 1e-12):
                 modes[i] = _MODE_POSITIVE if aux[i] > 0.0 else _MODE_NEGATIVE
         else:
-            vs = _sliding_velocity(i, t, x, p, ip)
+            vs = _sliding_velocity(i, t, x, p, ip, _on_back(ip, modes))
             if m == _MODE_UNCLASSIFIED:
                 if vs > 0.0:
                     modes[i] = _MODE_POSITIVE
@@ -1081,6 +1171,26 @@ def _hermite(theta, h, y0, d0, y1, d1):
     )
 
 
+@njit(cache=True, inline="always")
+def _rate_zeros(qa, qb, qc):
+    """The real roots of qa th^2 + qb th + qc (-1 for a missing one), by the cancellation-free
+    form (q = -(qb + sgn(qb) sqrt(disc)) / 2; roots q / qa and qc / q): a nearly parabolic
+    motion (qa ~ 0) keeps its one vertex accurate."""
+    th1 = -1.0
+    th2 = -1.0
+    if abs(qa) > 1e-300:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc >= 0.0:
+            sq = math.sqrt(disc)
+            q = -0.5 * (qb + sq) if qb >= 0.0 else -0.5 * (qb - sq)
+            th1 = q / qa
+            if q != 0.0:
+                th2 = qc / q
+    elif abs(qb) > 1e-300:
+        th1 = -qc / qb
+    return th1, th2
+
+
 @njit(cache=True)
 def _extrema(h, d0, v0, d1, v1, emax, emin):
     """Cycle max/min of delta updated with the Hermite cubic (delta, delta') over a step."""
@@ -1103,14 +1213,7 @@ def _extrema(h, d0, v0, d1, v1, emax, emin):
         tv = -qb / (2.0 * qa)
         if not (tv > 0.0 and tv < 1.0):
             return emax, emin
-    if abs(qa) > 1e-300:
-        disc = qb * qb - 4.0 * qa * bq
-        if disc >= 0.0:
-            sq = math.sqrt(disc)
-            th1 = (-qb - sq) / (2.0 * qa)
-            th2 = (-qb + sq) / (2.0 * qa)
-    elif abs(qb) > 1e-300:
-        th1 = -bq / qb
+    th1, th2 = _rate_zeros(qa, qb, bq)
     if th1 > 0.0 and th1 < 1.0:
         val = d0 + th1 * (bq + th1 * (cq + th1 * dq))
         emax = max(emax, val)
@@ -1139,6 +1242,8 @@ def _store_sample(rec, row, x, aux, ip):
     rec[row, R_MU0] = aux[0]
     rec[row, R_MU1] = aux[1]
     rec[row, R_EXTRA] = extra
+    rec[row, R_CONTACT] = aux[A_CS]
+    rec[row, R_W] = aux[A_W]
 
 
 @njit(cache=True)
@@ -1227,7 +1332,8 @@ def _record_event(evr, oi, n, t, i, old, new):
 # ================================================================= friction events
 @njit(cache=True)
 def _check_events(modes, aux, j, seg, hit):
-    """Flags in ``hit`` the pairs whose event function is negative; returns their count."""
+    """Flags in ``hit`` the pairs whose event function is negative, and (index 2) the
+    contact state; returns their count."""
     nh = 0
     for i in range(2):
         hit[i] = 0
@@ -1235,6 +1341,10 @@ def _check_events(modes, aux, j, seg, hit):
             if _gval(i, modes, aux) < 0.0:
                 hit[i] = 1
                 nh += 1
+    hit[2] = 0
+    if modes[2] != _NO_CONTACT_MODEL and aux[A_GC] < 0.0:
+        hit[2] = 1
+        nh += 1
     return nh
 
 
@@ -1288,7 +1398,7 @@ def _event_locate(
         kt[0, i] = kc[i]
     best = 2.0
     bpair = -1
-    for i in range(2):
+    for i in range(3):
         if hit[i] == 0:
             continue
         _rhs(tcur + hh, xn, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
@@ -1377,8 +1487,27 @@ def _event_locate(
 
 @njit(cache=True)
 def _switch_mode(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
-    """New friction mode of pair ``i`` at an event (aux holds the values just past it)."""
+    """New friction mode of pair ``i`` at an event (aux holds the values just past it); for
+    ``i = 2`` the new contact state, after which the friction modes are classified again
+    (the flank, the load and the sliding velocity may all have changed)."""
     old = modes[i]
+    if i == 2:
+        gap = p[P_BL] > 0.0
+        if old == _CS_DRIVE:
+            modes[2] = _CS_APART if gap else _CS_BACK
+        elif old == _CS_BACK:
+            modes[2] = _CS_APART if gap else _CS_DRIVE
+        else:
+            modes[2] = _CS_DRIVE if aux[A_X] > -0.5 * p[P_BL] else _CS_BACK
+        if modes[2] == _CS_APART:  # no load, no friction mode
+            modes[0] = _MODE_UNCLASSIFIED
+            modes[1] = _MODE_UNCLASSIFIED
+        elif ip[Q_DISC] == 1:
+            for q in range(2):
+                if seg[j, F_N0 + q] > 0.0:
+                    modes[q] = _MODE_UNCLASSIFIED
+            _segment_modes(t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
+        return old
     if old == _MODE_STICK:
         modes[i] = _MODE_POSITIVE if aux[i] > 0.0 else _MODE_NEGATIVE
     else:
@@ -1386,11 +1515,42 @@ def _switch_mode(i, t, x, dx, j, p, ip, seg, kf, ef, fp, flt, modes, aux):
     return old
 
 
+@njit(cache=True)
+def _graze(cs, x0, v0, x1, v1, h, bl):
+    """Step fraction in (0, 1) where the cubic Hermite interpolant of x = delta - eps over a
+    step (values and rates at both ends) leaves the contact state ``cs`` at an extremum
+    while both ends are inside it (a graze), or -1."""
+    bq = h * v0
+    cq = 3.0 * (x1 - x0) - h * (2.0 * v0 + v1)
+    dq = 2.0 * (x0 - x1) + h * (v0 + v1)
+    qa = 3.0 * dq
+    qb = 2.0 * cq
+    best = -1.0
+    th1, th2 = _rate_zeros(qa, qb, bq)
+    for r in range(2):
+        th = th1 if r == 0 else th2
+        if not (th > 0.0 and th < 1.0):
+            continue
+        val = x0 + th * (bq + th * (cq + th * dq))
+        out = False
+        if cs == _CS_DRIVE:
+            out = val < 0.0
+        elif cs == _CS_BACK:
+            out = val + bl > 0.0
+        else:
+            out = val > 0.0 or val < -bl
+        if out and (best < 0.0 or th < best):
+            best = th
+    return best
+
+
 # ========================================================================= drivers
 _SCHEME = -1  # set per compiled copy of _point_py (see _variant): _SCHEME_RK4 or _SCHEME_DOPRI5
 
 
-def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, xf, abort):
+def _point_py(
+    p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, evr_, ccon_, xf, abort
+):
     """Integrate one trajectory with the scheme ``_SCHEME`` (a :class:`~geardyn.codes.Scheme`).
 
     ``abort`` is the abort flag (int64 array of one): read before the start and every
@@ -1409,7 +1569,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     ks_ = np.zeros((7, nt))  # stages of the main stepper (row 0: slope at the step start)
     kt_ = np.zeros((7, nt))  # stages of the event-location trial steps
     hist_ = np.zeros((nper, nx))
-    aux_ = np.zeros(8 + 3 * nx)  # 8 outputs of _state, then the gradients of _var_slope
+    aux_ = np.zeros(NA + 3 * nx)  # the outputs of _state, then the gradients of _var_slope
     usetab = scheme == _SCHEME_RK4 and ip_[Q_TAB] == 1
     nst = _rk4_steps(seg_, ip_) if usetab else 1
     tab_ = np.zeros(3 * NC * nst)
@@ -1417,8 +1577,9 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     sb_ = np.zeros(max(ip_[Q_NSEG], 1), dtype=np.int64)
     if usetab:
         _rk4_table(p_, ip_, seg_, kf_, ef_, tab_, tt_, sb_)
-    modes_ = np.full(2, _MODE_UNCLASSIFIED, dtype=np.int64)
-    hit_ = np.zeros(2, dtype=np.int64)
+    modes_ = np.full(3, _MODE_UNCLASSIFIED, dtype=np.int64)  # 2 friction modes, contact state
+    modes_[2] = _NO_CONTACT_MODEL
+    hit_ = np.zeros(3, dtype=np.int64)
     p = _borrow1(p_)
     ip = _borrow1(ip_)
     seg = _borrow2(seg_)
@@ -1431,6 +1592,7 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
     cmin = _borrow1(cmin_)
     rec = _borrow2(rec_)
     evr = _borrow2(evr_)
+    ccon = _borrow2(ccon_)
     ow = _borrow2(own)
     ks = _borrow2(ks_)
     kt = _borrow2(kt_)
@@ -1466,6 +1628,13 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
         x[i] = x0[i]
     nvar = ip[Q_NVAR]
     grazing = 1.0  # smallest relative saltation denominator met (variational runs)
+    contact = ip[Q_BL] == 1
+    if contact:  # the contact state of the start
+        cf0 = _coeffs(0.0, 0, p, ip, seg, kf, ef)
+        xr0 = x[0] - cf0[C_E]
+        modes[2] = _CS_DRIVE if xr0 > 0.0 else (_CS_BACK if xr0 < -p[P_BL] else _CS_APART)
+        if p[P_BL] == 0.0 and xr0 == 0.0:
+            modes[2] = _CS_DRIVE
 
     tc = p[P_TC]
     thr = p[P_DIV]
@@ -1501,6 +1670,9 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     rec[r, c] = np.nan
         emax = x[0]
         emin = x[0]
+        if contact:
+            for c in range(NK):
+                ccon[n, c] = 0.0
         for j in range(nseg):
             t_a = seg[j, F_T0] * tc
             t_b = seg[j, F_T1] * tc
@@ -1508,6 +1680,8 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                 _segment_modes(t_a, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
             _rhs(t_a, x, kc, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
             evals += 1
+            gx0 = aux[A_X]  # x and its rate at the step start (graze test)
+            gxd0 = aux[A_XD]
             if j == 0 and slot >= 0:
                 _store_sample(rec, slot * rs, x, aux, ip)
             tcur = t_a
@@ -1580,10 +1754,36 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     oi[O_FAIL] = _FAIL_STEP_BUDGET
                     stop = True
                     break
-                # ---- friction events inside the step
+                # ---- friction and contact events inside the step
                 tend = t1
                 ev = -1
-                if disc and _check_events(modes, aux, j, seg, hit) > 0:
+                gx1 = aux[A_X]
+                gxd1 = aux[A_XD]
+                if contact and aux[A_GC] >= 0.0:
+                    # a graze: the interpolant of x leaves the contact state inside the step
+                    thg = _graze(modes[2], gx0, gxd0, gx1, gxd1, hh, p[P_BL])
+                    if thg > 0.0:
+                        for i in range(nt):
+                            xs[i] = xn[i]
+                            fs[i] = fn[i]
+                            kt[0, i] = kc[i]
+                        hg = thg * hh
+                        _trial(scheme, tcur, hg, x, kt, xn, tmp, fn, j, p, ip, seg, kf, ef,
+                               fp, flt, modes, aux, atolv)  # fmt: skip
+                        evals += 4
+                        if _check_events(modes, aux, j, seg, hit) > 0:
+                            th, ev = _event_locate(
+                                scheme, tcur, hg, x, kc, xn, fn, hit, kt, xt, ft, tmp, j, p,
+                                ip, seg, kf, ef, fp, flt, modes, aux, atolv,
+                            )  # fmt: skip
+                            tend = tcur + th * hg
+                        else:  # no graze after all: back to the whole step
+                            for i in range(nt):
+                                xn[i] = xs[i]
+                                fn[i] = fs[i]
+                            _rhs(t1, xn, fn, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
+                            evals += 1
+                if ev < 0 and (disc or contact) and _check_events(modes, aux, j, seg, hit) > 0:
                     th, ev = _event_locate(
                         scheme,
                         tcur,
@@ -1611,8 +1811,10 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     )
                     if ev >= 0 and th < 1.0:
                         tend = tcur + th * hh
-                # ---- bookkeeping: extrema, samples, divergence
+                # ---- bookkeeping: extrema, samples, divergence, time apart
                 emax, emin = _extrema(tend - tcur, x[0], x[1], xn[0], xn[1], emax, emin)
+                if contact and modes[2] == _CS_APART:
+                    ccon[n, K_APART] += tend - tcur
                 if slot >= 0:
                     evals += _record_samples(
                         tcur,
@@ -1650,9 +1852,16 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                             fs[i] = scr[i]
                     old = _switch_mode(ev, tend, x, scr, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     _record_event(evr, oi, n, tend, ev, old, modes[ev])
-                    if modes[ev] == _MODE_STICK:
+                    if ev == 2:  # an impact: the teeth come into contact
+                        if modes[2] == _CS_DRIVE:
+                            ccon[n, K_DRIVE] += 1.0
+                        elif modes[2] == _CS_BACK:
+                            ccon[n, K_BACK] += 1.0
+                    if ev < 2 and modes[ev] == _MODE_STICK:
                         _project_stuck(tend, x, j, p, ip, seg, modes)
-                    if nvar > 0 and ip[Q_NOSALT] == 0:  # Phi jumps by the saltation matrix
+                    elif ev == 2:
+                        _project_stuck(tend, x, j, p, ip, seg, modes)
+                    if nvar > 0 and ip[Q_NOSALT] == 0 and ev < 2:  # Phi times the saltation
                         _rhs(tend, x, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                         gz = _saltate(ev, old, tend, x, fs, ft, p, ip, xs)
                         if gz < grazing:
@@ -1660,6 +1869,8 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                         evals += 1
                     _rhs(tend, x, kc, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
                     evals += 2
+                    gx0 = aux[A_X]
+                    gxd0 = aux[A_XD]
                     tcur = tend
                     if scheme == _SCHEME_RK4 and tend >= t1:
                         s += 1
@@ -1673,6 +1884,8 @@ def _point_py(p_, ip_, seg_, kf_, ef_, fp_, flt_, x0, oi_, cmax_, cmin_, rec_, e
                     tcur = t1
                     s += 1
                     nsub = 0
+                    gx0 = gx1
+                    gxd0 = gxd1
             if stop:
                 break
         cmax[n] = emax
@@ -1718,7 +1931,7 @@ _point_dopri = _variant(_point_py, "_dopri", _SCHEME=_SCHEME_DOPRI5)
 
 
 @njit(parallel=True, cache=True, nogil=True)
-def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, XF, ABORT):
+def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR, CCON, XF, ABORT):
     """Integrate every point of the batch (prange over independent trajectories);
     ``scheme`` is an ``int`` of :class:`geardyn.codes.Scheme`. ``ABORT`` (int64 array of
     one, set by another thread) stops every trajectory within :data:`ABORT_EVERY` steps
@@ -1728,10 +1941,10 @@ def run_batch(scheme, P, IP, SEG, KF, EF, FP, FLT, X0, OI, CMAX, CMIN, REC, EVR,
         if scheme == _SCHEME_RK4:
             _point_rk4(
                 P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
-                CMIN[k], REC[k], EVR[k], XF[k], ABORT,
+                CMIN[k], REC[k], EVR[k], CCON[k], XF[k], ABORT,
             )  # fmt: skip
         else:
             _point_dopri(
                 P[k], IP[k], SEG[k], KF[k], EF[k], FP[k], FLT[k], X0[k], OI[k], CMAX[k],
-                CMIN[k], REC[k], EVR[k], XF[k], ABORT,
+                CMIN[k], REC[k], EVR[k], CCON[k], XF[k], ABORT,
             )  # fmt: skip

@@ -78,7 +78,7 @@ class Batch:
         return self.P, self.IP, self.SEG, self.KF, self.EF, self.FP, self.FLT, self.X0
 
     def outputs(self) -> tuple[np.ndarray, ...]:
-        """New output arrays of the kernel, in its order (OI, CMAX, CMIN, REC, EVR, XF)."""
+        """New output arrays of the kernel, in its order (OI, CMAX, CMIN, REC, EVR, CCON, XF)."""
         n = self.P.shape[0]
         oi = np.zeros((n, K.NOI), dtype=np.int64)
         cmax = np.full((n, self.cycles), np.nan)
@@ -87,7 +87,10 @@ class Batch:
         rec = np.full((n, rows, K.NRV), np.nan)
         evr = np.zeros((n, max(self.event_capacity, 1), 5))
         xf = np.full((n, self.X0.shape[1]), np.nan)
-        return oi, cmax, cmin, rec, evr, xf
+        # per-cycle contact statistics, only for backlash runs
+        rows = self.cycles if bool(np.any(self.IP[:, K.Q_BL] == 1)) else 1
+        ccon = np.zeros((n, rows, K.NK))
+        return oi, cmax, cmin, rec, evr, ccon, xf
 
 
 def friction_code(law: FrictionLaw) -> FrictionCode:
@@ -128,6 +131,20 @@ def _stiffness_pieces(pair: GearPair, t0: np.ndarray, t1: np.ndarray):
         "Rectangular, FourierSeries or Sampled for time integration",
         f"{type(st).__name__} has no compiled form",
     )
+
+
+def _knots(pair: GearPair, cyc: MeshCycle) -> np.ndarray:
+    """Segment ends of the mesh cycle in phase, 0 ... 1: the breakpoints, and with a
+    backlash the back flank's pitch passage (where its kinematic sliding reverses)."""
+    pts = list(cyc.breakpoints)
+    if pair.backlash is not None:
+        # back-flank pair i is at xi_A + xi_B - xi_p,i: at the pitch point when the drive
+        # position is xi_A + xi_B - xi_pitch, Gamma (1 - pitch_point) base pitches from A
+        sb = pair.contact_ratio * (1.0 - pair.pitch_point)
+        phase = sb - math.floor(sb)
+        if all(abs(phase - q) > 1e-12 for q in pts) and 1e-12 < phase < 1.0 - 1e-12:
+            pts.append(phase)
+    return np.r_[np.sort(np.asarray(pts, dtype=float)), 1.0]
 
 
 def initial_state(pair: GearPair, cyc: MeshCycle) -> tuple[float, float]:
@@ -219,7 +236,7 @@ def least_steps_per_cycle(pair: GearPair, model: Model, solver: Solver) -> float
     :func:`dopri5_steps_per_cycle`. Both grow like ``f_n / f_mesh`` at low speed.
     """
     cyc = MeshCycle(pair)
-    knots = np.r_[np.asarray(cyc.breakpoints), 1.0]
+    knots = _knots(pair, cyc)
     wmax = omega_max(pair, model)
     if isinstance(solver, RK4):
         seg = np.zeros((knots.size - 1, K.NSF))
@@ -325,7 +342,7 @@ def pack(
     cycles = spec.cycles
     n = len(pairs)
     cycs = [MeshCycle(p) for p in pairs]
-    nseg = [len(c.breakpoints) for c in cycs]
+    nseg = [_knots(p, c).size - 1 for p, c in zip(pairs, cycs, strict=True)]
     maxseg = max(nseg)
     nkh = [p.stiffness.harmonics if isinstance(p.stiffness, FourierSeries) else 0 for p in pairs]
     nte = [p.static_te.harmonics for p in pairs]
@@ -351,16 +368,9 @@ def pack(
     beta = butterworth_coefficients(ford) if ford else ()
 
     for k, (pair, cyc) in enumerate(zip(pairs, cycs, strict=True)):
-        if pair.backlash is not None:
-            raise ParameterError(
-                "GearPair.backlash" + (f" (pairs[{k}])" if n > 1 else ""),
-                pair.backlash,
-                "None for the time-integration engine of this version",
-                "contact loss is not integrated yet; pass pair.replace(backlash=None)",
-            )
         g = _geometry(pair)
         tc = cyc.t_c
-        knots = np.r_[np.asarray(cyc.breakpoints), 1.0]
+        knots = _knots(pair, cyc)
         t0, t1 = knots[:-1], knots[1:]
         mid = 0.5 * (t0 + t1)
         con = cyc.contact(mid * tc)
@@ -377,6 +387,11 @@ def pack(
         SEG[k, :ns, K.F_N1] = con.load[:, 1]
         SEG[k, :ns, K.F_S0] = np.sign(con.sliding_velocity[:, 0])
         SEG[k, :ns, K.F_S1] = np.sign(con.sliding_velocity[:, 1])
+        if pair.backlash is not None:  # the back flank's kinematic sliding (mirrored)
+            xb = pair.xi_start + pair.xi_end - con.xi_p
+            vb = (pair.line_of_action_length - xb) * pair.omega_gear - xb * pair.omega_pinion
+            SEG[k, :ns, K.F_B0] = np.sign(vb[:, 0])
+            SEG[k, :ns, K.F_B1] = np.sign(vb[:, 1])
         wmax = omega_max(pair, model)
         if isinstance(solver, RK4):
             _rk4_schedule(SEG[k, :ns], pair, cyc, model, solver, t0, t1, wmax)
@@ -429,6 +444,11 @@ def pack(
             P[k, K.P_H0] = min(tc / 16.0, 0.2 / wmax)
             P[k, K.P_HMIN] = 1e-14 * tc
         P[k, K.P_FW] = pair.face_width if pair.face_width is not None else 0.0
+        P[k, K.P_XIAB] = pair.xi_start + pair.xi_end
+        P[k, K.P_NTOT] = pair.normal_load
+        if pair.backlash is not None:
+            P[k, K.P_BL] = pair.backlash
+            IP[k, K.Q_BL] = 1
 
         IP[k, K.Q_MODEL] = model.code
         IP[k, K.Q_RB] = rb.code if is_nltv else RigidBodyCode.PROJECT
@@ -488,6 +508,13 @@ def variational(batch: Batch, *, saltation: bool = True) -> Batch:
     ``saltation=False`` leaves out the saltation matrices at friction events: a wrong
     Jacobian, for the tests that show the term matters.
     """
+    if np.any(batch.IP[:, K.Q_BL] == 1):
+        raise ParameterError(
+            "GearPair.backlash",
+            "set",
+            "None for periodic orbits in this version",
+            "the saltation matrices of contact events are not integrated yet",
+        )
     nx = int(batch.IP[0, K.Q_NX])
     n = batch.P.shape[0]
     IP = batch.IP.copy()

@@ -263,7 +263,7 @@ def execute(
 ) -> list[Trajectory]:
     """Run a packed batch and read its results back into Trajectory objects."""
     outputs = batch.outputs()
-    oi, cmax, cmin, rec, evr, xf = outputs
+    oi, cmax, cmin, rec, evr, ccon, xf = outputs
     # the scheme as an int: numba compiles the kernel for int64
     call_kernel(int(spec.solver.scheme), batch.arrays() + outputs, threads)
     settings = spec.settings()
@@ -279,6 +279,7 @@ def execute(
             cmin,
             rec,
             evr,
+            ccon,
             xf,
             # the threshold this run used, m (the default is per pair)
             {**settings, "divergence": float(batch.P[k, K.P_DIV])},
@@ -337,7 +338,9 @@ def _failure(status: Status, code: int) -> FailureCode:
     return FailureCode(code) if known else FailureCode.UNSPECIFIED
 
 
-def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, settings) -> Trajectory:
+def _unpack(
+    k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, ccon, xf, settings
+) -> Trajectory:
     o = oi[k]
     status = Status.from_code(int(o[K.O_STATUS]))
     ncyc = int(o[K.O_NCYC])
@@ -375,6 +378,12 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
     events = np.column_stack([ev[:, 0] * tc + ev[:, 1], ev[:, 2], ev[:, 3], ev[:, 4]])
     ncol = min(batch.cycles, ncyc + (1 if stopped else 0))
     hi, lo = cmax[k, :ncol].copy(), cmin[k, :ncol].copy()
+    if pair.backlash is not None:
+        sep = ccon[k, :ncol, K.K_APART] / tc
+        impacts = ccon[k, :ncol, K.K_DRIVE : K.K_BACK + 1].astype(np.int64)
+    else:  # the linear mesh never separates
+        sep = np.zeros(ncol)
+        impacts = np.zeros((ncol, 2), dtype=np.int64)
     message = _message(status, o, batch, k, ncyc, solver)
     period = int(o[K.O_PERIOD])
     # "ok" only for a response that is not still growing (trajectory.still_growing); a
@@ -405,6 +414,10 @@ def _unpack(k, pair, model, solver, batch, oi, cmax, cmin, rec, evr, xf, setting
         rigid_velocity=data[:, K.R_U].copy(),
         rigid_extra=data[:, K.R_EXTRA].copy(),
         mu=data[:, K.R_MU0 : K.R_MU1 + 1].copy(),
+        contact=data[:, K.R_CONTACT].astype(np.int8),
+        recorded_mesh_force=data[:, K.R_W].copy(),
+        cycle_separated=sep,
+        cycle_impacts=impacts,
         cycle_max=hi,
         cycle_min=lo,
         events=events,

@@ -201,8 +201,9 @@ def simulate_many(
     return run(pairs, spec, init, threads)
 
 
-#: doubles per recorded sample (delta, delta_dot, rigid-body velocity and extra, mu_1, mu_2)
-_SAMPLE_DOUBLES = 6
+#: doubles per recorded sample (delta, delta_dot, rigid-body velocity and extra, mu_1, mu_2,
+#: contact state, mesh force)
+_SAMPLE_DOUBLES = 8
 
 
 def _check_memory(n: int, cycles: int, record: Record) -> None:

@@ -16,7 +16,7 @@ from .. import datasets
 from .._model.mesh import Contact, MeshCycle
 from .._model.pair import GearPair
 from .._model.spectrum import Spectrum, amplitude_spectrum
-from ..codes import FailureCode
+from ..codes import ContactState, FailureCode
 from ..errors import ParameterError, check_int
 from ..models import MODELS, NLTV, RIGID_BODIES, Model
 from ..solvers import SOLVERS, Solver
@@ -117,13 +117,23 @@ class Trajectory:
         rigid-body coordinate s, m; zero otherwise.
     mu : array, shape (n, 2)
         Friction coefficient of tooth pairs 1 and 2 (zero out of contact).
+    contact : int8 array
+        Contact state at each sample (:class:`geardyn.codes.ContactState`: 1 drive flank,
+        0 apart, 2 back flank); always 1 for the linear mesh (``GearPair.backlash`` None).
+    recorded_mesh_force : array
+        The mesh force W the kernel used at each sample, N (see :attr:`mesh_force`).
+    cycle_separated : array
+        Fraction of each cycle spent with the teeth apart (0 for the linear mesh).
+    cycle_impacts : int array, shape (cycles, 2)
+        Impacts in each cycle: entries into drive-flank and into back-flank contact.
     cycle_max, cycle_min : array
         Largest and smallest delta of every cycle (the last entry may be a partial cycle
         if the run stopped early), m.
     events : array, shape (n_events, 4)
         Friction events (Coulomb-type laws, NLTV): time (s), tooth pair (0/1), friction
         mode before and after (:class:`geardyn.codes.FrictionMode`: +1/-1 sliding, 0 held
-        at V_s = 0). Capped by the record.
+        at V_s = 0); contact events (with a backlash): index 2, contact state before and
+        after (:class:`geardyn.codes.ContactState`). Capped by the record.
     n_events : int
         Number of events in the run (may exceed ``len(events)``).
     steps, rhs_evaluations, rejected_steps : int
@@ -147,6 +157,10 @@ class Trajectory:
     rigid_velocity: NDArray[np.float64]
     rigid_extra: NDArray[np.float64]
     mu: NDArray[np.float64]
+    contact: NDArray[np.int8]
+    recorded_mesh_force: NDArray[np.float64]
+    cycle_separated: NDArray[np.float64]
+    cycle_impacts: NDArray[np.int64]
     cycle_max: NDArray[np.float64]
     cycle_min: NDArray[np.float64]
     events: NDArray[np.float64]
@@ -269,7 +283,24 @@ class Trajectory:
     @cached_property
     def _contact(self) -> Contact:
         wp, wg = self._vib
-        return self._cycle.contact(self.phase * self._cycle.t_c, wp, wg)
+        c = self._cycle.contact(self.phase * self._cycle.t_c, wp, wg)
+        p = self.pair
+        if p.backlash is None:
+            return c
+        # with a backlash: the loads from the flank load, the positions mirrored on the
+        # back flank (docs/conventions.md §9.1)
+        w = self.recorded_mesh_force[:, None]
+        cs = self.contact[:, None].astype(int)
+        drive, back = int(ContactState.DRIVE), int(ContactState.BACK)
+        flank = np.where(cs == drive, np.maximum(w, 0.0), 0.0)
+        flank = np.where(cs == back, np.maximum(-w, 0.0), flank)
+        load = np.where(c.in_contact, c.load / p.normal_load * flank, 0.0)
+        on_back = np.broadcast_to(cs == back, c.xi_p.shape)
+        xi_p = np.where(on_back, p.xi_start + p.xi_end - c.xi_p, c.xi_p)
+        xi_g = p.line_of_action_length - xi_p
+        vs = xi_g * (p.omega_gear + np.asarray(wg)[..., None])
+        vs = vs - xi_p * (p.omega_pinion + np.asarray(wp)[..., None])
+        return Contact(c.in_contact, xi_p, xi_g, load, vs)
 
     @property
     def in_contact(self) -> NDArray[np.bool_]:
@@ -379,9 +410,30 @@ class Trajectory:
         num += p.inertia_pinion * p.base_radius_gear * np.sum(mn * c.xi_g, axis=-1)
         return num / p.inertia_sum
 
+    def separated_fraction(self, cycles: int = 1) -> float:
+        """Mean fraction of the last ``cycles`` complete cycles with the teeth apart."""
+        n = check_int("separated_fraction(cycles)", cycles, lo=1)
+        done = min(self.cycles, self.cycle_separated.size)
+        if done == 0:
+            return math.nan
+        return float(np.mean(self.cycle_separated[max(done - n, 0) : done]))
+
+    def impacts_per_cycle(self, cycles: int = 1) -> tuple[float, float]:
+        """Mean (drive-flank, back-flank) impacts per cycle over the last ``cycles``."""
+        n = check_int("impacts_per_cycle(cycles)", cycles, lo=1)
+        done = min(self.cycles, self.cycle_impacts.shape[0])
+        if done == 0:
+            return math.nan, math.nan
+        m = np.mean(self.cycle_impacts[max(done - n, 0) : done], axis=0)
+        return float(m[0]), float(m[1])
+
     @property
     def mesh_force(self) -> NDArray[np.float64]:
-        """Dynamic mesh force ``k(t)(delta - eps) + c(t)(delta' - eps')``, N."""
+        """Dynamic mesh force, N: ``k(t)(delta - eps) + c(t)(delta' - eps')`` for the linear
+        mesh; with a backlash the force of the flank in contact (0 while apart), as the
+        kernel computed it."""
+        if self.pair.backlash is not None:
+            return self.recorded_mesh_force
         cyc = self._cycle
         t = self.phase * cyc.t_c
         k = cyc.stiffness(t)
@@ -463,6 +515,30 @@ class Trajectory:
                 "rigid_extra": (("time",), self.rigid_extra, _meta(extra[1], extra[0])),
                 "phase": (("time",), self.phase, _meta("1", "mesh phase t / t_c (mod 1)")),
                 "mu": (("time", "tooth_pair"), self.mu, _meta("1", "friction coefficient")),
+                "contact": (
+                    ("time",),
+                    self.contact,
+                    {
+                        **_meta("1", "contact state"),
+                        "flag_values": np.array([0, 1, 2], np.int8),
+                        "flag_meanings": " ".join(ContactState.labels()),
+                    },
+                ),
+                "mesh_force": (
+                    ("time",),
+                    self.recorded_mesh_force,
+                    _meta("N", "mesh force of the flank in contact"),
+                ),
+                "cycle_separated": (
+                    ("cycle",),
+                    self.cycle_separated,
+                    _meta("1", "fraction of the cycle with the teeth apart"),
+                ),
+                "cycle_impacts": (
+                    ("cycle", "flank"),
+                    self.cycle_impacts,
+                    _meta("1", "impacts in the cycle (drive, back flank)"),
+                ),
                 "cycle_max": (("cycle",), self.cycle_max, _meta("m", "largest delta of the cycle")),
                 "cycle_min": (
                     ("cycle",),
@@ -526,6 +602,10 @@ class Trajectory:
         sd = json.loads(a["solver_json"])
         solver = _lookup("attrs['solver']", a["solver"], SOLVERS)(**sd)
         rate = "delta_dot" if "delta_dot" in ds.variables else "ddelta"
+        # files of versions without a contact model: the linear mesh
+        ones = np.ones(ds["delta"].size, np.int8)
+        nan = np.full(ds["delta"].size, np.nan)
+        sep = np.zeros(ds["cycle_max"].size)
         ev = np.stack(
             [
                 ds[k].values
@@ -548,6 +628,12 @@ class Trajectory:
             rigid_velocity=ds["rigid_velocity"].values,
             rigid_extra=ds["rigid_extra"].values,
             mu=ds["mu"].values,
+            contact=ds["contact"].values.astype(np.int8) if "contact" in ds else ones,
+            recorded_mesh_force=ds["mesh_force"].values if "mesh_force" in ds else nan,
+            cycle_separated=ds["cycle_separated"].values if "cycle_separated" in ds else sep,
+            cycle_impacts=ds["cycle_impacts"].values.astype(np.int64)
+            if "cycle_impacts" in ds
+            else np.zeros((sep.size, 2), np.int64),
             cycle_max=ds["cycle_max"].values,
             cycle_min=ds["cycle_min"].values,
             events=ev,

@@ -47,6 +47,7 @@ UNITS = {
     "k_ratio": "1",
     "teeth_pinion": "1",
     "teeth_gear": "1",
+    "backlash": "m",
 }
 
 _PAIR_NUMERIC = (
@@ -66,6 +67,7 @@ _PAIR_NUMERIC = (
     "damping_ratio",
     "torque",
     "speed_rpm",
+    "backlash",
 )
 
 
