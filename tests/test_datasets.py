@@ -28,6 +28,7 @@ MEANINGS = {
     "status": " ".join(datasets.STATUS_NAMES),
     "kind": " ".join(KINDS),
     "reason": " ".join(gd.codes.FailureCode.labels()),
+    "verdict": " ".join(gd.codes.OrbitVerdict.labels()),
 }
 
 
@@ -39,6 +40,8 @@ def _family(name: str) -> str | None:
         return "status"
     if name == "reason" or name.startswith("reason_"):
         return "reason"
+    if "verdict" in name:
+        return "verdict"
     return None
 
 
@@ -56,7 +59,7 @@ def _problems(ds: xr.Dataset, where: str) -> list[str]:
         family = _family(name)
         if family is None:
             if datasets.is_categorical(var.attrs):
-                out.append(f"{where}: {name} is categorical but named neither status nor kind")
+                out.append(f"{where}: {name} is categorical but named for no categorical family")
             continue
         if not datasets.is_categorical(var.attrs):
             out.append(f"{where}: {name} is not encoded as categorical")
@@ -110,8 +113,15 @@ def written(tmp_path_factory):
         res.to_dataset().to_netcdf(path, engine="scipy")
         files[path.name] = xr.open_dataset(path, engine="scipy", mask_and_scale=False).load()
     store = out / "sweep.zarr"
-    sweep(BASE, ["floquet", "harmonics", "mesh"], store=store, chunk_size=4, progress=False,
-          contact_ratio=[1.3, 1.5], speed_rpm=[2e3, 8e3, 3e4])  # fmt: skip
+    sweep(
+        BASE,
+        ["floquet", "harmonics", "mesh", gd.analyses.Orbit(search_cycles=0)],
+        store=store,
+        chunk_size=4,
+        progress=False,
+        contact_ratio=[1.3, 1.5],
+        speed_rpm=[2e3, 8e3, 3e4],
+    )
     files["sweep.zarr"] = xr.open_zarr(store, consolidated=False, mask_and_scale=False).load()
     return out, files
 
@@ -141,9 +151,10 @@ def test_one_flag_meanings_per_family_across_all_files(written):
             if _family(vname) and datasets.is_categorical(var.attrs):
                 seen.setdefault((_family(vname), origin), set()).add(var.attrs["flag_meanings"])
     # the reasons of failed points are sweep variables (a single result has its status and
-    # failure as attributes)
+    # failure as attributes, a PeriodicOrbit its verdict)
     expect = {(f, o) for f in MEANINGS for o in ("figure", "sweep", "result")} - {
-        ("reason", "result")
+        ("reason", "result"),
+        ("verdict", "result"),
     }
     assert seen == {key: {MEANINGS[key[0]]} for key in expect}
 
@@ -154,12 +165,12 @@ def test_statuses_are_numbered_alike_in_every_figure(written):
     out, files = written
     d13 = xr.open_dataset(out / "fig13.nc", engine="scipy").load()
     d15 = xr.open_dataset(out / "fig15.nc", engine="scipy").load()
-    assert d13.status_ltv.attrs["flag_meanings"] == d15.status_ltv.attrs["flag_meanings"]
+    assert d13.status_ltv.attrs["flag_meanings"] == d15.status_orbit.attrs["flag_meanings"]
     assert datasets.decode(d13.status_ltv) == "diverged"
     assert int(files["fig13.nc"].status_ltv) == datasets.STATUS_NAMES.index("diverged")
-    names = datasets.decode(d15.status_ltv)
+    names = datasets.decode(d15.status_orbit)
     assert set(names.ravel()) <= set(datasets.STATUS_NAMES) and (names == "ok").any()
-    codes = files["fig15.nc"].status_ltv.values
+    codes = files["fig15.nc"].status_orbit.values
     np.testing.assert_array_equal(codes == 0, names == "ok")
 
 

@@ -5,7 +5,9 @@ data shows what the paper states: (7) vibration makes V_s cross zero repeatedly,
 pairs; (8) the NLTV non-linearity damps the pitch-point excitation locally; (9) friction alone
 is a minor excitation; (11/12) LTV and NLTV nearly equal away from resonance and the three
 rigid-body treatments agree; (13/14) LTV diverges at a saddle-node point where NLTV stays
-bounded, with similar spectral ratios.
+bounded, with similar spectral ratios, and the periodic orbits say why. Figures 15-17 decide
+boundedness by periodic orbits (geardyn.periodic_orbit) instead of finite simulation
+windows; their tests check that every number a caption states is computed from its data.
 """
 
 import numpy as np
@@ -14,7 +16,7 @@ import pytest
 from geardyn.datasets import decode
 from geardyn.paper import available
 
-NUMBERS = (7, 8, 9, 11, 12, 13, 14)
+NUMBERS = (7, 8, 9, 11, 12, 13, 14, 15, 16, 17)
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +25,7 @@ def figures(quick_figures):
 
 
 def test_figures_are_discovered_and_written(figures):
-    """The runner finds figures 7-9, 11-14; each writes a PNG, numeric NetCDF data and a
+    """The runner finds figures 7-9, 11-17; each writes a PNG, numeric NetCDF data and a
     caption that starts with the figure number."""
     assert set(NUMBERS) <= set(available())
     for n, (data, caption, paths) in figures.items():
@@ -87,48 +89,160 @@ def test_fig13_14_friction_stabilises_saddle_node_point(figures):
     assert "1.473" in c13
 
 
-@pytest.mark.parametrize("number", [15, 16])
-def test_maps_show_unbounded_ltv_points_as_a_category(number, monkeypatch):
-    """Figures 15/16 where the LTV run diverged and the NLTV run ended 'ok': L_delta (and
-    gamma) is +inf, drawn as a category with a legend entry, never as a colour of the
-    scale, and the caption counts those points apart from the finite values. The quick
-    grid has no such point, so two are made so (statuses and values as a sweep gives)."""
-    import importlib
-
-    mod = importlib.import_module(f"geardyn.paper.fig{number}")
-    real = mod.sweep
-
-    def with_unbounded_points(*args, **kwargs):
-        ds = real(*args, **kwargs)
-        if "L_delta" in ds:
-            ok = np.argwhere((ds.status_ltv.values == "ok") & (ds.status_nltv.values == "ok"))
-            for i, j in ok[:2]:
-                ds.status_ltv[i, j], ds.p2p_ltv[i, j], ds.L_delta[i, j] = "diverged", np.nan, np.inf
-        return ds
-
-    monkeypatch.setattr(mod, "sweep", with_unbounded_points)
-    out = mod.build(quick=True)
-    ax = out.figure.axes[0 if number == 15 else 1]
-    legend = [t.get_text() for t in ax.get_legend().get_texts()]
-    name = "L_delta" if number == 15 else "gamma"
-    assert f"{name} = +inf: LTV diverged, NLTV bounded" in legend
-    for mesh in ax.collections[:1]:  # the colour scale spans the finite values only
-        assert np.isfinite(mesh.norm.vmax)
-    if number == 15:
-        assert "Measured: 2 points have L_delta = +inf; the 176 finite values" in out.caption
-    else:
-        assert "gamma is +inf (grey, 2 points" in out.caption
-    assert np.isinf(out.data.L_delta.values).sum() == 2
+def _category(verdict, period):
+    v = np.asarray(verdict).astype(str)
+    return {
+        "stable_p1": int(((v == "stable_orbit") & (period == 1)).sum()),
+        "stable_p2": int(((v == "stable_orbit") & (period == 2)).sum()),
+        "unstable_orbit": int((v == "unstable_orbit").sum()),
+        "no_orbit": int((v == "no_orbit").sum()),
+    }
 
 
-def test_figure_15_legend_names_only_the_categories_on_the_map():
-    """No legend entry for a category that no cell has; blanked cells (no L_delta) are
-    grey with an entry of their own, apart from the near-white colours of 0 dB."""
+def test_fig14_states_the_orbit_verdicts_it_computes(figures):
+    """Fig. 14: the orbit next to the LTV solution is unstable, a stable orbit exists and the
+    run of (a) settles on it; the caption's multipliers and amplitudes are the data's."""
+    d, caption, _ = figures[14]
+    assert decode(d.verdict_near) == "unstable_orbit"
+    assert decode(d.verdict_decided) == "stable_orbit"
+    assert float(d.spectral_radius_near) > 1.0 > float(d.spectral_radius_decided)
+    for name in ("near", "decided"):
+        mu = d[f"multiplier_re_{name}"].values
+        assert np.all(np.abs(d[f"multiplier_im_{name}"].values) < 1e-12)  # real multipliers
+        assert ", ".join(f"{m:.4f}" for m in mu) in caption
+        assert f"{float(d[f'p2p_{name}']) * 1e6:.4g} um" in caption
+    assert float(d.run_end_gap) < 1e-3
+    assert abs(float(d.p2p_nltv / d.p2p_decided) - 1.0) < 0.01
+    assert decode(d.verdict_centre) != "stable_orbit"  # the zone centre: no stable orbit
+    assert f"{float(d.spectral_radius_ltv_centre):.3f}" in caption
+    assert f"mesh force falls to {float(d.min_mesh_force_decided) * 1e-3:.3g} kN" in caption
+    assert "'unstable_orbit': no stable orbit" in caption or "'no_orbit'" in caption
+
+
+def test_fig15_counts_and_ldelta_come_from_the_orbit_verdicts(figures):
+    """Fig. 15: L_delta is finite exactly where both periodic solutions are stable, +inf
+    where the LTV model is unstable and the NLTV orbit stable, NaN elsewhere; the caption's
+    counts and range are those of the data; the legend names only categories on the map."""
+    from geardyn.datasets import decode_dataset
+
+    d, caption, _ = figures[15]
+    d = decode_dataset(d)
+    ld = d.L_delta_orbit.values
+    ltv_stable = d.kind.values.astype(str) == "stable"
+    nltv_stable = d.orbit_verdict.values.astype(str) == "stable_orbit"
+    np.testing.assert_array_equal(np.isfinite(ld), ltv_stable & nltv_stable)
+    np.testing.assert_array_equal(np.isposinf(ld), ~ltv_stable & nltv_stable)
+    n = _category(d.orbit_verdict.values[~ltv_stable], d.orbit_period.values[~ltv_stable])
+    assert f"Where the LTV model is unstable ({int((~ltv_stable).sum())} points)" in caption
+    assert (
+        f"a stable NLTV orbit at {n['stable_p1'] + n['stable_p2']} (L_delta = +inf; "
+        f"{n['stable_p1']} of period 1, {n['stable_p2']} of period 2), only an unstable orbit "
+        f"at {n['unstable_orbit']} and no orbit found at {n['no_orbit']}"
+    ) in caption
+    fin = ld[np.isfinite(ld)]
+    assert f"the {fin.size} finite values range from {fin.min():.2f} to {fin.max():.2f} dB" in (
+        caption
+    )
+    ltv_only = ltv_stable & ~nltv_stable
+    assert f"without a stable NLTV orbit: {int(ltv_only.sum())}" in caption
+    rho = d.spectral_radius.values[ltv_only]
+    if rho.size:
+        assert f"LTV spectral radius {rho.min():.4f}-{rho.max():.4f}" in caption
+
+
+def test_fig15_legend_names_only_the_categories_on_the_map():
     from geardyn.paper import fig15
 
     out = fig15.build(quick=True)
-    ld = out.data.L_delta.values
     legend = [t.get_text() for t in out.figure.axes[0].get_legend().get_texts()]
-    assert ("L_delta = +inf: LTV diverged, NLTV bounded" in legend) == bool(np.isinf(ld).any())
-    has_blank = "no L_delta: NLTV not 'ok', or LTV neither 'ok' nor diverged" in legend
-    assert has_blank == bool(np.isnan(ld).any())
+    cats = [t for t in legend if t.startswith(("LTV unstable:", "LTV stable,"))]
+    assert cats and all(not t.endswith("(0)") for t in cats)
+    assert "exact Floquet boundary (LTV)" in legend
+    assert np.isfinite(out.figure.axes[0].collections[0].norm.vmax)
+
+
+def test_fig16_counts_in_the_caption_are_the_data(figures):
+    """Fig. 16(b): the orbit verdicts at the LTV-unstable points, counted from the data."""
+    from geardyn.datasets import decode_dataset
+
+    d, caption, _ = figures[16]
+    d = decode_dataset(d)
+    asked = d.orbit_verdict.values.astype(str) != ""
+    rho = d.spectral_radius_orbit_grid.values
+    np.testing.assert_array_equal(asked, rho > 1.0)  # exactly the LTV-unstable points
+    n = _category(d.orbit_verdict.values, d.orbit_period.values)
+    for k, v in n.items():
+        assert int(d[f"points_{k}"]) == v
+    n_stab = n["stable_p1"] + n["stable_p2"]
+    assert f"Of the {int(asked.sum())} LTV-unstable points" in caption
+    assert (
+        f"{n_stab} have a stable NLTV orbit ({n['stable_p1']} of period 1, "
+        f"{n['stable_p2']} of period 2;"
+    ) in caption
+    assert f"{n['unstable_orbit']} only an unstable orbit" in caption
+    assert f"{n['no_orbit']} no orbit found" in caption
+    stab = d.orbit_verdict.values.astype(str) == "stable_orbit"
+    assert 0 < n_stab < asked.sum()  # friction stabilises some LTV-unstable points, not all
+    assert f"spectral radius {rho[stab].min():.4f}-{rho[stab].max():.4f}" in caption
+    assert f"holds at {n_stab} of {int(asked.sum())} points" in caption
+    assert f"{int(d.points_stable_continued)} of the {n_stab} stable orbits" in caption
+
+
+def test_fig17_period_doubling_point_decided_by_orbits(figures):
+    """Fig. 17 (1590 Hz): the period-1 orbit is unstable through -1, a stable period-2 orbit
+    exists, the run from rest ends on it, and at the 300-cycle window of the time-integration
+    maps it is still far from it; every number of the caption is the data's."""
+    d, caption, _ = figures[17]
+    assert decode(d.verdict_p1) == "unstable_orbit"
+    assert decode(d.kind_p1) == "period_doubling"
+    assert float(d.multiplier_re_p1[0]) < -1.0
+    assert decode(d.verdict_decided) == "stable_orbit" and int(d.period_decided) == 2
+    assert float(d.spectral_radius_decided) < 1.0 < float(d.spectral_radius_ltv)
+    assert abs(float(d.p2p_final / d.p2p_decided) - 1.0) < 0.01
+    assert float(d.p2p_at_window) < 0.2 * float(d.p2p_decided)
+    assert 300 < int(d.settled_cycle) < 3000
+    for text in (
+        f"{float(d.p2p_p1) * 1e6:.4g} um p2p",
+        f"period-2 orbit of {float(d.p2p_decided) * 1e6:.4g} um",
+        f"spectral radius {float(d.spectral_radius_decided):.4f}",
+        f"{float(d.p2p_at_window) * 1e6:.4g} um at cycle 300",
+        f"from cycle {int(d.settled_cycle)} on",
+        f"{float(d.min_mesh_force_decided) * 1e-3:.3g} kN",
+    ):
+        assert text in caption, text
+
+
+def test_orbit_verdicts_agree_with_long_plain_runs():
+    """The study's claim on a coarse grid around the 1590 Hz and Figure 13 points: among the
+    LTV-unstable points (exact Floquet) some have a stable NLTV orbit and some do not. The
+    reference is plain integration from rest (5000 cycles, stopping once periodic): where
+    the verdict is "no stable orbit" the run diverges, where it is a stable orbit the run
+    settles on that orbit (its period divides the run's; peak-to-peak within 1 %)."""
+    import geardyn
+    from geardyn import analyses
+    from geardyn.paper._nltv_common import fig13_pair
+    from geardyn.solvers import DoPri5, Record, SteadyState
+
+    base = geardyn.GearPair.vaishya_singh_2001()
+    pairs = [base.replace(speed_rpm=base.speed_for_mesh_frequency(f)) for f in (1580, 1590)]
+    pairs += [fig13_pair().replace(contact_ratio=g) for g in (1.45, 1.46, 1.4705)]
+    rho = geardyn.floquet_many(pairs).spectral_radius
+    assert np.all(rho > 1.0)  # every point LTV-unstable
+    out = analyses.Orbit().compute(pairs)
+    stable = out["orbit_verdict"].astype(str) == "stable_orbit"
+    assert stable.any() and not stable.all()
+    assert set(out["orbit_period"][stable]) == {1.0, 2.0}
+    runs = geardyn.simulate_many(
+        pairs, model="nltv", cycles=5000, solver=DoPri5(),
+        steady_state=SteadyState(rtol=1e-6, max_period=2),
+        record=Record(samples_per_cycle=64, cycles=2),
+    )  # fmt: skip
+    for i, run in enumerate(runs):
+        if stable[i]:
+            # a period-1 orbit is period-2 too (the steady-state test may see that first)
+            assert run.status == "ok" and run.period % out["orbit_period"][i] == 0, i
+            p2p = run.peak_to_peak(int(run.period))
+            assert abs(p2p / out["orbit_p2p"][i] - 1.0) < 0.01, i
+        else:
+            assert run.status == "diverged", i
+    assert stable.sum() >= 2 and (~stable).sum() >= 2

@@ -40,6 +40,7 @@ CASES = {
     "spectrum_plot": (1, lambda r, a: plots.spectrum_plot(r["trajectory"], ax=a)),
     "sliding_velocity_plot": (1, lambda r, a: plots.sliding_velocity_plot(r["trajectory"], ax=a)),
     "sweep_plot": (1, lambda r, a: plots.sweep_plot(r["sweep"], "spectral_radius", ax=a)),
+    "multiplier_plot": (1, lambda r, a: plots.multiplier_plot(r["orbit"], ax=a, label="orbit")),
 }
 NOT_PLOTS = {"new_figure"}  # the figure factory itself
 
@@ -61,6 +62,7 @@ def results():
         "trajectory": geardyn.simulate(
             damped, model="nltv", cycles=10, record=Record(samples_per_cycle=64, cycles=4)
         ),
+        "orbit": geardyn.periodic_orbit(damped),
         "sweep": geardyn.sweep(
             pair, ["floquet"], contact_ratio=[1.3, 1.5], speed_rpm=[1e3, 3e3, 6e3], progress=False
         ),
@@ -120,3 +122,21 @@ def test_wrong_axes_are_a_parameter_error(results):
         plots.time_plot(results["trajectory"], ax=two)  # one panel
     with pytest.raises(geardyn.ParameterError, match="ax"):
         plots.floquet_plot(results["batch"], ax=fig)  # a figure is not an Axes
+
+
+def test_multiplier_plot_draws_the_unit_circle_once_and_each_set():
+    """Multipliers of an orbit, of the LTV Floquet analysis or given as numbers go on one
+    complex plane; the unit circle (|multiplier| = 1, the stability boundary) once."""
+    pair = geardyn.GearPair.vaishya_singh_2001()
+    fig = Figure()
+    ax = fig.subplots()
+    plots.multiplier_plot(geardyn.floquet(pair), ax=ax, label="LTV")
+    plots.multiplier_plot(np.array([0.5 + 0.5j, 0.5 - 0.5j, np.nan]), ax=ax, label="given")
+    circles = [ln for ln in ax.lines if ln.get_gid() == "geardyn-unit-circle"]
+    assert len(circles) == 1
+    x, y = circles[0].get_data()
+    assert np.allclose(np.hypot(x, y), 1.0)
+    markers = [ln for ln in ax.lines if ln.get_label() in ("LTV", "given")]
+    assert [ln.get_xdata().size for ln in markers] == [2, 2]  # the NaN is left out
+    with pytest.raises(geardyn.ParameterError, match="orbit_or_multipliers"):
+        plots.multiplier_plot("not multipliers")

@@ -9,8 +9,9 @@ import numpy as np
 
 from .. import datasets
 from ..analyses import KINDS
+from ..codes import OrbitVerdict
 
-__all__ = ["var", "status_var", "kind_var", "TOOTH_PAIR"]
+__all__ = ["var", "status_var", "kind_var", "verdict_var", "TOOTH_PAIR"]
 
 
 def var(dims: Any, values: Any, units: str, long_name: str, **extra: Any) -> tuple:
@@ -27,6 +28,12 @@ def status_var(dims: Any, statuses: Any, long_name: str) -> tuple:
 def kind_var(dims: Any, kinds: Any, long_name: str) -> tuple:
     """Floquet kinds (names) as a categorical variable."""
     codes, attrs = datasets.encode(kinds, KINDS)
+    return (dims, codes, {"long_name": long_name, **attrs})
+
+
+def verdict_var(dims: Any, verdicts: Any, long_name: str) -> tuple:
+    """Periodic-orbit verdicts (names; "" where none was computed) as a categorical variable."""
+    codes, attrs = datasets.encode(verdicts, OrbitVerdict.labels(), missing="")
     return (dims, codes, {"long_name": long_name, **attrs})
 
 

@@ -6,10 +6,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import GearPair, StaticTE, Trajectory, simulate
+from .. import GearPair, PeriodicOrbit, StaticTE, Trajectory, periodic_orbit, simulate
 from ..friction import Coulomb
 from ..solvers import DoPri5, Record, SteadyState
-from ._data import status_var, var
+from ._data import kind_var, status_var, var, verdict_var
 
 __all__ = [
     "BASE",
@@ -20,6 +20,9 @@ __all__ = [
     "crossings",
     "line_ratios",
     "trajectory_vars",
+    "orbits",
+    "orbit_vars",
+    "SEARCH_CYCLES",
 ]
 
 BASE = GearPair.vaishya_singh_2001()
@@ -106,3 +109,49 @@ def trajectory_vars(tr: Trajectory, tag: str, dim: str) -> dict[str, tuple]:
         f"status_{tag}": status_var((), tr.status, f"status of the {model} run"),
         f"cycles_{tag}": var((), tr.cycles, "1", f"mesh cycles integrated, {model} run"),
     }
+
+
+#: budget of the plain run from rest that looks for a stable orbit (as analyses.Orbit)
+SEARCH_CYCLES = 3000
+
+
+@lru_cache(maxsize=8)
+def orbits(pair: GearPair) -> tuple[PeriodicOrbit, PeriodicOrbit]:
+    """(the period-1 NLTV orbit next to the exact LTV periodic state, the orbit that decides
+    boundedness): the second is the first where that is stable, else the stable orbit of
+    period 1 or 2 found from the end of a plain run from rest of up to
+    :data:`SEARCH_CYCLES` cycles, else again the first (see geardyn.periodic_orbit)."""
+    near = periodic_orbit(pair)
+    if near.stable:
+        return near, near
+    return near, periodic_orbit(pair, search_cycles=SEARCH_CYCLES)
+
+
+def orbit_vars(orbit: PeriodicOrbit, tag: str, what: str) -> dict[str, tuple]:
+    """Numeric NetCDF variables of one periodic orbit (multipliers as real and imaginary
+    parts along the dimension ``multiplier``)."""
+    mu = orbit.multipliers
+    return {
+        f"verdict_{tag}": verdict_var((), orbit.verdict, f"verdict of {what}"),
+        f"status_{tag}": status_var((), orbit.status, f"status of {what}"),
+        f"kind_{tag}": kind_var((), orbit.kind, f"kind of the largest multiplier of {what}"),
+        f"multiplier_re_{tag}": var(("multiplier",), mu.real, "1", f"Re multipliers, {what}"),
+        f"multiplier_im_{tag}": var(("multiplier",), mu.imag, "1", f"Im multipliers, {what}"),
+        f"spectral_radius_{tag}": var(
+            (), orbit.spectral_radius, "1", f"largest |multiplier| of {what}"
+        ),  # fmt: skip
+        f"period_{tag}": var((), orbit.period, "1", f"period of {what}, mesh cycles"),
+        f"p2p_{tag}": var((), orbit.peak_to_peak, "m", f"peak-to-peak DTE of {what}"),
+    }
+
+
+def multipliers_text(orbit: PeriodicOrbit) -> str:
+    """ "-1.0069, -0.6099" (real) or "0.95 +/- 0.12i" for a caption."""
+    out = []
+    for m in orbit.multipliers:
+        if abs(m.imag) > 1e-9 * abs(m):
+            if m.imag > 0:
+                out.append(f"{m.real:.4f} +/- {m.imag:.4f}i")
+        else:
+            out.append(f"{m.real:.4f}")
+    return ", ".join(out)

@@ -1,18 +1,27 @@
-"""Figure 16: LTV stability map over contact ratio and pinion speed, and the LTV/NLTV ratio."""
+"""Figure 16: LTV stability map over contact ratio and pinion speed, and whether the NLTV
+model has a stable periodic orbit where the LTV model is unstable."""
 
 from __future__ import annotations
 
 import numpy as np
 import xarray as xr
 
-from .. import GearPair, sweep
+from .. import GearPair, analyses, sweep
 from ..plots import new_figure
-from ._maps import STARTS, counts, for_netcdf, time_analyses
+from ._maps import (
+    ORBIT_CATEGORIES,
+    ORBIT_METHOD,
+    for_netcdf,
+    orbit_category,
+    orbit_counts,
+    orbit_map_for_netcdf,
+    unstable_orbit_map,
+)
 from ._runner import FigureOutput, FigureSpec
 
 SPEC = FigureSpec(
     number=16,
-    title="Stability over contact ratio and speed, up to the natural frequency",
+    title="LTV stability and NLTV orbit verdicts over contact ratio and speed",
     paper_says=(
         "(a) Unstable zones of the LTV model over contact ratio and pinion speed up to the "
         "natural frequency (about 13 400 rpm): super- and sub-harmonic resonances appear as "
@@ -36,34 +45,21 @@ def build(quick: bool = False) -> FigureOutput:
     fl = sweep(
         pair, ["floquet"], contact_ratio=g_fl, speed_rpm=r_fl, progress=False, chunk_size=4096
     )
-    g_ti = np.linspace(*GAMMA, 9 if quick else 100)
-    r_ti = np.linspace(*RPM, 25 if quick else 200)
-    ti = sweep(
-        pair,
-        time_analyses(300),
-        contact_ratio=g_ti,
-        speed_rpm=r_ti,
-        progress=False,
-    )
-    gamma = 10 ** (ti.L_delta / 20)
+    g_or = np.linspace(*GAMMA, 41 if quick else 100)
+    r_or = np.linspace(*RPM, 101 if quick else 200)
+    om = unstable_orbit_map(pair, g_or, r_or)
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
 
-    fig, axes = new_figure(1, 2, figsize=(13.0, 5.0), layout="constrained")
+    fig, axes = new_figure(1, 3, figsize=(18.0, 5.2), layout="constrained",
+                           gridspec_kw={"width_ratios": [1.0, 1.0, 0.75]})  # fmt: skip
     ax = axes[0, 0]
     rho = fl.spectral_radius.values
     kind = fl.kind.values.astype(str)
     shade = np.where(kind == "period_doubling", 1.0, np.where(kind == "saddle_node", 2.0, np.nan))
     shade = np.where(kind == "complex", 3.0, shade)
-    from matplotlib.colors import ListedColormap
-
-    ax.pcolormesh(
-        r_fl,
-        g_fl,
-        shade,
-        cmap=ListedColormap(["C3", "C0", "C2"]),
-        vmin=0.5,
-        vmax=3.5,
-        shading="nearest",
-    )
+    ax.pcolormesh(r_fl, g_fl, shade, cmap=ListedColormap(["C3", "C0", "C2"]), vmin=0.5,
+                  vmax=3.5, shading="nearest")  # fmt: skip
     ax.contour(r_fl, g_fl, rho, levels=[1.0], colors="k", linewidths=0.6)
     fn_rpm = [
         pair.replace(contact_ratio=float(g)).speed_for_mesh_frequency(
@@ -72,90 +68,121 @@ def build(quick: bool = False) -> FigureOutput:
         for g in g_fl
     ]
     for k, style in ((1, "-"), (2, "--"), (2 / 3, ":")):
-        ax.plot(
-            np.array(fn_rpm) * k,
-            g_fl,
-            color="0.4",
-            ls=style,
-            lw=0.8,
-            label=f"f_mesh = {k:.3g} f_n" if k != 1 else "f_mesh = f_n",
-        )
+        ax.plot(np.array(fn_rpm) * k, g_fl, color="0.4", ls=style, lw=0.8,
+                label=f"f_mesh = {k:.3g} f_n" if k != 1 else "f_mesh = f_n")  # fmt: skip
     ax.set_xlim(*RPM)
-    from matplotlib.patches import Patch
-
     handles = [
         Patch(color="C3", label="period doubling (multiplier < -1)"),
         Patch(color="C0", label="saddle node (multiplier > +1)"),
     ]
-    ax.legend(
-        handles=handles + ax.get_legend_handles_labels()[0], fontsize="small", loc="upper left"
-    )
+    ax.legend(handles=handles + ax.get_legend_handles_labels()[0], fontsize="small",
+              loc="upper left")  # fmt: skip
     ax.set_xlabel("pinion speed (rpm)")
     ax.set_ylabel("contact ratio")
     ax.set_title("(a) exact Floquet: LTV unstable zones", fontsize="medium")
 
+    # (b) the orbit verdict at every LTV-unstable point of the orbit grid
     ax = axes[0, 1]
-    lg = np.log10(gamma.values)
-    # gamma = +inf where the LTV run diverged and the NLTV run ended 'ok': a category
-    unbounded = lg == np.inf
-    lg = np.where(np.isfinite(lg), lg, np.nan)
-    mesh = ax.pcolormesh(
-        r_ti,
-        g_ti,
-        lg,
-        cmap="magma_r",
-        shading="nearest",
-        vmin=-0.5,
-        vmax=max(1.0, np.nanmax(lg)) if np.isfinite(lg).any() else 1.0,
-    )
-    fig.colorbar(mesh, ax=ax, label="log10 gamma = log10(p2p_LTV / p2p_NLTV)")
-    ax.pcolormesh(r_ti, g_ti, np.where(unbounded, 1.0, np.nan), cmap=ListedColormap(["0.55"]),
-                  shading="nearest")  # fmt: skip
-    if np.isfinite(lg).sum() > 4:
-        ax.contour(
-            r_ti, g_ti, lg, levels=[np.log10(3), 2.0, 5.0], colors=["w", "C0", "C2"], linewidths=1.0
-        )
-    ax.contour(r_fl, g_fl, rho, levels=[1.0], colors="k", linewidths=0.5, linestyles="--")
-    bad = ti.status_nltv.values.astype(str) != "ok"
-    rr, gg = np.meshgrid(r_ti, g_ti)
-    ms = 4.0 if bad.size < 2000 else 1.5
-    ax.plot(rr[bad], gg[bad], "x", color="C3", ms=ms, label="NLTV not bounded/steady")
-    ax.legend(
-        handles=[Patch(color="0.55", label="gamma = +inf: LTV diverged, NLTV bounded")]
-        + ax.get_legend_handles_labels()[0],
-        fontsize="small",
-        loc="upper left",
-    )
+    cat = orbit_category(om.orbit_verdict.values, om.orbit_period.values)
+    n = orbit_counts(cat)
+    keys = list(ORBIT_CATEGORIES)
+    code = np.full(cat.shape, np.nan)
+    for i, k in enumerate(keys):
+        code[cat == k] = i
+    ax.pcolormesh(r_or, g_or, code, cmap=ListedColormap([c for c, _ in ORBIT_CATEGORIES.values()]),
+                  vmin=-0.5, vmax=len(keys) - 0.5, shading="nearest")  # fmt: skip
+    rr, gg = np.meshgrid(r_or, g_or)
+    for k, mk in (("stable_p1", "o"), ("stable_p2", "s")):  # few cells: marked as well
+        sel = cat == k
+        if sel.any():
+            ax.plot(rr[sel], gg[sel], mk, ms=4, mfc="none", color=ORBIT_CATEGORIES[k][0], mew=1.0)
+    ax.contour(r_fl, g_fl, rho, levels=[1.0], colors="k", linewidths=0.5)
+    ax.legend(handles=[Patch(color=c, label=f"{lab} ({n[k]})")
+                       for k, (c, lab) in ORBIT_CATEGORIES.items() if n[k]],
+              fontsize="small", loc="upper left", title="LTV-unstable points",
+              title_fontsize="small")  # fmt: skip
+    ax.set_xlim(*RPM)
     ax.set_xlabel("pinion speed (rpm)")
     ax.set_ylabel("contact ratio")
-    ax.set_title("(b) gamma from time integration (contours 3, 100, 1e5)", fontsize="medium")
+    ax.set_title("(b) NLTV periodic orbit where the LTV model is unstable", fontsize="medium")
 
-    # agreement of the paper's numerical threshold with the exact boundaries
-    fl_at = fl.spectral_radius.interp(
-        contact_ratio=ti.contact_ratio, speed_rpm=ti.speed_rpm, method="nearest"
-    )
-    unstable = fl_at.values > 1.0
-    big = gamma.values > 100
-    defined = ~np.isnan(gamma.values)  # +inf (LTV diverged, NLTV bounded) is defined
-    n_u, n_s = int((unstable & defined).sum()), int((~unstable & defined).sum())
-    hit = int((big & unstable & defined).sum())
-    false_alarm = int((big & ~unstable & defined).sum())
+    # (c) LTV spectral radius against that of the NLTV orbit
+    ax = axes[0, 2]
+    rho_or = om.spectral_radius.values
+    for k, (c, lab) in ORBIT_CATEGORIES.items():
+        sel = (cat == k) & np.isfinite(om.orbit_spectral_radius.values)
+        if sel.any():
+            ax.plot(rho_or[sel] - 1.0, om.orbit_spectral_radius.values[sel], ".", color=c,
+                    ms=4, label=lab)  # fmt: skip
+    ax.axhline(1.0, color="k", lw=0.6)
+    ax.set_xscale("log")
+    ax.set_xlabel("LTV spectral radius rho - 1")
+    ax.set_ylabel("spectral radius of the NLTV orbit")
+    ax.grid(True, alpha=0.3, which="both")
+    ax.legend(fontsize="small")
+    ax.set_title("(c) LTV against NLTV orbit multipliers", fontsize="medium")
+
+    unstable = cat != ""
+    n_u = int(unstable.sum())
+    stab = (cat == "stable_p1") | (cat == "stable_p2")
+    n_stab = int(stab.sum())
+    ltv_kind = om.kind.values.astype(str)
+    pd, sn = ltv_kind == "period_doubling", ltv_kind == "saddle_node"
     frac = np.mean(kind != "stable")
-    n_bounded = int((unstable & (ti.status_nltv.values.astype(str) == "ok")).sum())
+    # which of the stable orbits is the one continued from the LTV solution (found by
+    # Newton from the LTV periodic state, without the run from rest)
+    gi, ri = np.nonzero(stab)
+    continued = 0
+    if gi.size:
+        first = analyses.Orbit(search_cycles=0).compute(
+            [pair.replace(contact_ratio=float(g_or[i]), speed_rpm=float(r_or[j]))
+             for i, j in zip(gi, ri, strict=True)]
+        )  # fmt: skip
+        continued = int((first["orbit_verdict"].astype(str) == "stable_orbit").sum())
     data = xr.merge(
         [
             for_netcdf(fl.drop_vars("status")).rename(
                 {"contact_ratio": "gamma_floquet", "speed_rpm": "rpm_floquet"}
             ),
-            for_netcdf(ti.rename({"status": "status_time"})).rename(
-                {"contact_ratio": "gamma_time", "speed_rpm": "rpm_time"}
-            ),
+            orbit_map_for_netcdf(om).rename(
+                {
+                    "contact_ratio": "gamma_orbit",
+                    "speed_rpm": "rpm_orbit",
+                    "spectral_radius": "spectral_radius_orbit_grid",
+                    "kind": "kind_orbit_grid",
+                }
+            ),  # fmt: skip
         ],
-        compat="no_conflicts",  # the default today, explicit so that it does not change
-        combine_attrs="drop_conflicts",  # keeps each variable's attributes
+        compat="no_conflicts",
+        combine_attrs="drop_conflicts",
+    )
+    data["ltv_unstable_points"] = ((), n_u, {"units": "1", "long_name": "LTV-unstable points "
+                                   "of the orbit grid"})  # fmt: skip
+    for k in ORBIT_CATEGORIES:
+        data[f"points_{k}"] = (
+            (),
+            n[k],
+            {"units": "1", "long_name": f"LTV-unstable points with: {ORBIT_CATEGORIES[k][1]}"},
+        )
+    data["points_stable_continued"] = (
+        (),
+        continued,
+        {"units": "1", "long_name": "stable orbits continued from the LTV periodic state"},
     )
     data.attrs = {"pair": pair.to_json(), "analyses_floquet": fl.attrs["analyses"],
-                  "analyses_time": ti.attrs["analyses"]}  # fmt: skip
+                  "analyses_orbit": om.attrs["analyses_orbit"]}  # fmt: skip
+    if n_stab:
+        rho_s = rho_or[stab]
+        rng = (
+            f"The stabilised points have LTV spectral radius {rho_s.min():.4f}-{rho_s.max():.4f} "
+            f"(the LTV-unstable points reach {rho_or[unstable].max():.3g}): friction "
+            f"stabilises only weakly unstable points. {continued} of the {n_stab} stable orbits "
+            "are the orbit continued from the LTV solution (Newton from the LTV periodic "
+            f"state); at the other {n_stab - continued} that orbit is unstable and the stable "
+            "one coexists with it, found only from the end of the run from rest"
+        )
+    else:
+        rng = "No LTV-unstable point of this grid has a stable NLTV orbit"
     caption = (
         f"Figure 16 (geardyn). Baseline pair, zeta = {pair.damping_ratio:g}, Coulomb mu0 = "
         f"{pair.friction.mu0:g}. (a) Exact Floquet multipliers of the LTV model (segment-wise "
@@ -163,29 +190,19 @@ def build(quick: bool = False) -> FigureOutput:
         f"ratio and {RPM[0]:g}-{RPM[1]:g} rpm: {100 * frac:.1f} % of the map is unstable; "
         "period-doubling zones (red) lie at f_mesh near 2 f_n / k with k odd, saddle-node zones "
         "(blue) at k even, and all lean to higher speed as the contact ratio grows, as the "
-        "paper states. (b) gamma = p2p_LTV / p2p_NLTV from time integration on the compiled "
-        f"engine ({g_ti.size} x {r_ti.size} points, LTV and NLTV with rigid_body='project', "
-        f"at most 300 mesh cycles, stopped at steady state; {STARTS} Statuses LTV: "
-        f"{counts(ti.status_ltv.values)}; NLTV: {counts(ti.status_nltv.values)}). gamma is "
-        "defined where the NLTV run ended 'ok' and the LTV run ended 'ok' or diverged; where "
-        f"the LTV run diverged gamma is +inf (grey, {int(unbounded.sum())} points: the LTV "
-        "response is unbounded, the NLTV one bounded). Dashed black: exact Floquet boundary. "
-        f"Comparison of the paper's threshold gamma > 100 with the exact boundary: of {n_u} "
-        f"Floquet-unstable points with gamma defined, {hit} have gamma > 100; of {n_s} stable "
-        f"points, {false_alarm} have gamma > 100. "
-        + (
-            "The threshold and the exact boundary disagree at "
-            f"{(n_u - hit) + false_alarm} points: a fixed number of cycles cannot tell slow "
-            "growth from a bounded response, and the exact multipliers can."
-            if (n_u - hit) + false_alarm
-            else "On this grid they agree."
-        )
-        + (
-            f" Of the {int(unstable.sum())} Floquet-unstable points, {n_bounded} have a "
-            "bounded NLTV response (friction stabilises them) and "
-            f"{int(unstable.sum()) - n_bounded} diverge with friction too."
-            if unstable.any()
-            else ""
-        )
+        "paper states. (b) Instead of the paper's ratio of peak-to-peak values after a finite "
+        "simulation window, the boundedness of the NLTV response (rigid_body='project') is "
+        f"decided by its periodic orbits ({ORBIT_METHOD}), on {g_or.size} x {r_or.size} points. "
+        f"Of the {n_u} LTV-unstable points ({int((pd & unstable).sum())} period doubling, "
+        f"{int((sn & unstable).sum())} saddle node), {n_stab} have a stable NLTV orbit "
+        f"({n['stable_p1']} of period 1, {n['stable_p2']} of period 2; "
+        f"{int((stab & pd).sum())} at period-doubling and {int((stab & sn).sum())} at "
+        f"saddle-node points), {n['unstable_orbit']} only an unstable orbit (the run from "
+        f"rest leaves it) and {n['no_orbit']} no orbit found. {rng}; (c) shows the NLTV "
+        "orbit's spectral radius against the LTV one. The paper's claim that friction "
+        "stabilises the LTV-unstable zones (its inner gamma > 100 contours) holds at "
+        f"{n_stab} of {n_u} points here: a finite window of a few hundred cycles "
+        "cannot tell the slow growth of a weakly unstable response (|multiplier| near 1) "
+        "from a bounded one (Figure 17)."
     )
     return FigureOutput(figure=fig, data=data, caption=caption)

@@ -15,6 +15,8 @@ Exact LTV analyses
     :func:`periodic_response_plot`, :func:`spectrum_grid_plot`, :func:`shade_zones`
 Time integration
     :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`
+Periodic orbits and Floquet multipliers
+    :func:`multiplier_plot`
 Sweeps
     :func:`sweep_plot`
 """
@@ -29,6 +31,7 @@ from ._ltv import (
     subharmonic_plot,
 )
 from ._mesh import mesh_plot
+from ._orbit import multiplier_plot
 from ._sweep import sweep_plot
 from ._time import sliding_velocity_plot, spectrum_plot, time_plot
 
@@ -44,5 +47,6 @@ __all__ = [
     "time_plot",
     "spectrum_plot",
     "sliding_velocity_plot",
+    "multiplier_plot",
     "sweep_plot",
 ]
