@@ -1,5 +1,7 @@
 """The geardyn command line (click's CliRunner: in-process, no subprocess)."""
 
+import json
+
 import pytest
 from click.testing import CliRunner
 
@@ -275,3 +277,48 @@ def test_simulate_and_ltv_on_a_diverging_point_report_the_growth(runner, tmp_pat
     res = runner.invoke(main, ["ltv", *sets, "--out", str(tmp_path / "ltv")])
     assert res.exit_code == 0, res.output
     assert f"no bounded response: a run grows ×{rho:.4g} per cycle" in res.output
+
+
+def test_frf_command_writes_the_library_dataset_and_a_plot(runner, tmp_path):
+    """`geardyn frf` runs geardyn.frequency_response over equally spaced speeds, with a
+    progress bar, and writes its dataset (NetCDF, reloadable) and the plot."""
+    import numpy as np
+    import xarray as xr
+
+    import geardyn as gd
+
+    out = tmp_path / "frf"
+    args = ["frf", "--set", "damping_ratio=0.05", "--from", "3000", "--to", "6000",
+            "--points", "4", "--cycles", "20", "--model", "ltv", "--out", str(out)]  # fmt: skip
+    res = runner.invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert "frequency response" in res.output and "8/8" in res.output  # progress: 2 x 4
+    assert "up: ok 4" in res.output and "down: ok 4" in res.output
+    pair = gd.GearPair.vaishya_singh_2001().replace(damping_ratio=0.05)
+    ref = gd.frequency_response(pair, speed_rpm=np.linspace(3000.0, 6000.0, 4), cycles=20,
+                                model="ltv")  # fmt: skip
+    with xr.open_dataset(out / "frequency_response.nc", engine="scipy") as ds:
+        np.testing.assert_array_equal(ds["peak_to_peak"].values, ref["peak_to_peak"].values)
+        assert gd.GearPair.from_dict(json.loads(ds.attrs["pair"])) == pair
+    assert (out / "frequency_response.png").stat().st_size > 10_000
+    quiet = runner.invoke(main, [*args, "--no-progress", "--no-reference", "--direction", "up"])
+    assert quiet.exit_code == 0, quiet.output
+    assert "frequency response" not in quiet.output and "down:" not in quiet.output
+
+
+@pytest.mark.parametrize(
+    "args, pattern",
+    [
+        (["--points", "1"], "--points = 1"),
+        (["--from", "5000", "--to", "4000"], "--to = 4000"),
+        (["--cycles", "0"], "cycles = 0"),
+        (["--p2p-cycles", "300"], "p2p_cycles = 300"),
+        (["--set", "backlash=1e-4"], "GearPair.backlash"),
+        (["--set", "speed=3"], "field of GearPair"),
+    ],
+)
+def test_frf_rejects_bad_input_before_work(runner, tmp_path, args, pattern):
+    res = runner.invoke(main, ["frf", *args, "--out", str(tmp_path / "x")])
+    assert res.exit_code != 0 and pattern in res.output, res.output
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "x").exists()

@@ -40,6 +40,7 @@ CASES = {
     "spectrum_plot": (1, lambda r, a: plots.spectrum_plot(r["trajectory"], ax=a)),
     "sliding_velocity_plot": (1, lambda r, a: plots.sliding_velocity_plot(r["trajectory"], ax=a)),
     "sweep_plot": (1, lambda r, a: plots.sweep_plot(r["sweep"], "spectral_radius", ax=a)),
+    "frequency_response_plot": (1, lambda r, a: plots.frequency_response_plot(r["frf"], ax=a)),
 }
 NOT_PLOTS = {"new_figure"}  # the figure factory itself
 
@@ -64,6 +65,7 @@ def results():
         "sweep": geardyn.sweep(
             pair, ["floquet"], contact_ratio=[1.3, 1.5], speed_rpm=[1e3, 3e3, 6e3], progress=False
         ),
+        "frf": geardyn.frequency_response(damped, speed_rpm=[4e3, 6e3, 8e3], model="ltv", cycles=5),
     }
 
 

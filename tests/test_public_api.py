@@ -24,7 +24,7 @@ PUBLIC_NAMES = {
     # harmonic balance
     "harmonic_balance", "HarmonicBalance", "subharmonic_determinant", "SubharmonicDeterminant",
     # time integration
-    "simulate", "simulate_many", "Trajectory", "Spectrum", "l_delta",
+    "simulate", "simulate_many", "Trajectory", "Spectrum", "l_delta", "frequency_response",
     # periodic orbits
     "periodic_orbit", "periodic_orbits", "PeriodicOrbit",
     # sweeps
@@ -92,7 +92,7 @@ def test_public_modules_declare_all():
 
 VERBS = ["floquet", "periodic_response", "ltv_response", "floquet_many", "periodic_many",
          "floquet_zones", "harmonic_balance", "subharmonic_determinant", "simulate",
-         "simulate_many"]  # fmt: skip
+         "simulate_many", "frequency_response"]  # fmt: skip
 
 
 @pytest.mark.parametrize("name", VERBS)

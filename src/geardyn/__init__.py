@@ -13,7 +13,8 @@ Parameter studies
     :func:`sweep`, :func:`open_sweep`, :mod:`geardyn.analyses`
 Time integration (LTV and NLTV models, compiled batched engine)
     :func:`simulate`, :func:`simulate_many`, :class:`Trajectory`, :func:`l_delta`,
-    :mod:`geardyn.models`, :mod:`geardyn.solvers`
+    :func:`frequency_response` (run-up / run-down), :mod:`geardyn.models`,
+    :mod:`geardyn.solvers`
 Periodic orbits (is the response bounded?)
     :func:`periodic_orbit`, :func:`periodic_orbits`, :class:`PeriodicOrbit`
 Saved data (NetCDF, Zarr)
@@ -24,6 +25,7 @@ Vocabulary
 """
 
 from . import analyses, codes, datasets, friction, models, plots, solvers, stiffness
+from ._engine.response import frequency_response
 from ._engine.simulation import simulate, simulate_many
 from ._engine.trajectory import Trajectory, l_delta
 from ._hb.hbm import HarmonicBalance, harmonic_balance
@@ -94,6 +96,7 @@ __all__ = [
     "Trajectory",
     "Spectrum",
     "l_delta",
+    "frequency_response",
     "periodic_orbit",
     "periodic_orbits",
     "PeriodicOrbit",

@@ -288,6 +288,133 @@ def simulate(
     click.echo(f"wrote {nc}, {png}")
 
 
+@main.command()
+@_PAIR_ARG
+@_TABLE_OPT
+@_SET_OPT
+@click.option("--from", "speed_from", default=3000.0, show_default=True, help="Lowest speed, rpm.")
+@click.option("--to", "speed_to", default=16000.0, show_default=True, help="Highest speed, rpm.")
+@click.option(
+    "--points", default=131, show_default=True, help="Speeds, equally spaced from --from to --to."
+)
+@click.option(
+    "--direction",
+    type=click.Choice(["both", "up", "down"]),
+    default="both",
+    show_default=True,
+    help="Run-up (increasing speed), run-down (decreasing), or both.",
+)
+@click.option("--cycles", default=200, show_default=True, help="Mesh cycles at each speed.")
+@click.option(
+    "--p2p-cycles",
+    default=None,
+    type=int,
+    help="Final cycles of the peak-to-peak [default: 10, or --cycles if fewer].",
+)
+@click.option("--model", type=click.Choice(list(MODELS)), default=NLTV.name, show_default=True)
+@click.option(
+    "--rigid-body",
+    type=click.Choice(list(RIGID_BODIES)),
+    default=None,
+    help=f"NLTV rigid-body treatment [default: {Project.name}].",
+)
+@click.option("--solver", type=click.Choice(list(SOLVERS)), default=DoPri5.name, show_default=True)
+@click.option(
+    "--x",
+    "x_axis",
+    type=click.Choice(["mesh_frequency_hz", "speed_rpm"]),
+    default="mesh_frequency_hz",
+    show_default=True,
+    help="Horizontal axis of the plot.",
+)
+@click.option(
+    "--no-reference", is_flag=True, help="Leave out the exact LTV curve of the linear mesh."
+)
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@_out_opt("geardyn-output/frf")
+@_friendly
+def frf(
+    pair_toml: Path | None,
+    table: str | None,
+    changes: tuple[str, ...],
+    speed_from: float,
+    speed_to: float,
+    points: int,
+    direction: str,
+    cycles: int,
+    p2p_cycles: int | None,
+    model: str,
+    rigid_body: str | None,
+    solver: str,
+    x_axis: str,
+    no_reference: bool,
+    no_progress: bool,
+    out_dir: Path,
+) -> None:
+    """Run-up / run-down frequency response: each speed starts from the end of the last.
+
+    Runs --cycles mesh cycles at each of --points speeds from --from to --to rpm, going
+    up from the static start at the lowest speed and down from the static start at the
+    highest (a diverged or failed point restarts the next one from the static start).
+    Writes frequency_response.nc (geardyn.frequency_response's dataset) and
+    frequency_response.png: both directions, their jumps, and the exact LTV periodic
+    response of the linear mesh as a reference (unless --no-reference).
+    """
+    from . import frequency_response, periodic_many
+    from .plots import frequency_response_plot
+
+    _writable_folder(out_dir)
+    if points < 2:
+        raise ParameterError("--points", points, "an integer >= 2")
+    if not (0.0 < speed_from < speed_to) or not np.isfinite(speed_to):
+        raise ParameterError("--to", speed_to, f"a finite speed above --from = {speed_from:g} > 0")
+    pair = _load_pair(pair_toml, table).replace(**_parse_set(changes))
+    speeds = np.linspace(speed_from, speed_to, points)
+    ds = frequency_response(
+        pair,
+        speed_rpm=speeds,
+        direction=direction,
+        cycles=cycles,
+        p2p_cycles=p2p_cycles,
+        model=model,
+        rigid_body=rigid_body,
+        solver=SOLVERS[solver](),
+        progress=not no_progress,
+    )
+    import json
+
+    from . import datasets
+
+    jumps = json.loads(ds.attrs["jumps_json"])
+    for d in ds["direction"].values.astype(str):
+        sub = ds.sel(direction=d)
+        st = datasets.decode(sub["status"])
+        counts = ", ".join(f"{k} {int((st == k).sum())}" for k in sorted(set(st.tolist())))
+        p2p = sub["peak_to_peak"].values
+        line = f"{d}: {counts}"
+        if np.isfinite(p2p).any():
+            k = int(np.nanargmax(p2p))
+            line += (f"; largest peak-to-peak {p2p[k] * 1e6:.4g} um at "
+                     f"{speeds[k]:g} rpm")  # fmt: skip
+        click.echo(line)
+        for a, b, pa, pb in jumps.get(d, []):
+            click.echo(f"  jump {a:g} -> {b:g} rpm: {pa * 1e6:.4g} -> {pb * 1e6:.4g} um")
+    reference = None
+    if not no_reference:
+        try:
+            linear = pair.replace(backlash=None)
+            reference = periodic_many([linear.replace(speed_rpm=s) for s in speeds])
+        except GeardynError as exc:
+            click.echo(f"no exact LTV reference: {' '.join(str(exc).split())}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    nc = out_dir / "frequency_response.nc"
+    ds.to_netcdf(nc, engine="scipy")
+    fig = frequency_response_plot(ds, x=x_axis, reference=reference)
+    png = out_dir / "frequency_response.png"
+    fig.savefig(png, dpi=130)
+    click.echo(f"wrote {nc}, {png}")
+
+
 def _run_summary(tr) -> str:
     """What a run reached: its peak-to-peak, or, for a run without one, why not."""
     if tr.status == "diverged":

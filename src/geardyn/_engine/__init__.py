@@ -9,6 +9,7 @@ module             holds
 ``run``            the batch runner: pack, call the kernel, unpack into trajectories
 ``shoot``          periodic orbits by shooting on the one-cycle map (accelerated starts)
 ``simulation``     the verbs :func:`simulate` and :func:`simulate_many`
+``response``       :func:`frequency_response`: run-up / run-down continuation over speed
 ``trajectory``     the result :class:`Trajectory` and :func:`l_delta`
 =================  ========================================================================
 

@@ -317,10 +317,11 @@ def _rk4_schedule(seg, pair, cyc, model, solver, t0, t1, wmax) -> None:
 def pack(
     pairs: Sequence[GearPair],
     spec: RunSpec,
-    initial: Sequence[tuple[float, float]] | None,
+    initial: Sequence[Sequence[float]] | None,
 ) -> Batch:
     """Fill the batch arrays for ``spec`` (validated by the caller); ``initial``: one start
-    (delta m, delta' m/s) per pair, or None for the static start."""
+    per pair, (delta m, delta' m/s) or the whole state vector, or None for the static
+    start."""
     model, solver, divergence, event_tol = spec.model, spec.solver, spec.divergence, spec.event_tol
     cycles = spec.cycles
     n = len(pairs)
@@ -448,15 +449,21 @@ def pack(
             # M_r s'' = Q_r + Q_sp / R_g = 0 on average, Q_sp = -k_t theta_g
             qsp = -g["rg"] * cyc.mean_rigid_friction_force() if fcode != FrictionCode.NONE else 0.0
             thg0 = -qsp / P[k, K.P_KT]
+        full = None  # a whole state vector given (e.g. a previous run's final state)
         if initial is None:
             d0, v0 = initial_state(pair, cyc)
             if isinstance(rb, Ground):
                 d0 -= g["ag"] * qsp / pair.mean_stiffness
+        elif len(initial[k]) == nx:
+            full = initial[k]
+            d0, v0 = full[0], full[1]
         else:
             d0, v0 = initial[k]
         X0[k, 0] = d0
         X0[k, 1] = v0
-        if isinstance(rb, Ground):
+        if full is not None:
+            X0[k, 2:] = full[2:]
+        elif isinstance(rb, Ground):
             # theta_g = -a_g delta + s / R_g starts at its mean twist; theta_g' = 0
             X0[k, 2] = g["rg"] * (thg0 + g["ag"] * d0)
             X0[k, 3] = g["rg"] * g["ag"] * v0

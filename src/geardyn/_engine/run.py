@@ -207,7 +207,7 @@ def _threads(n: int | None) -> Iterator[None]:
 def run(
     pairs: Sequence[GearPair],
     spec: RunSpec,
-    initial: Sequence[tuple[float, float]] | None,
+    initial: Sequence[Sequence[float]] | None,
     threads: int | None,
 ) -> list[Trajectory]:
     """Pack, run and unpack a batch (arguments validated by the caller)."""

@@ -9,13 +9,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from .._model.pair import GearPair
 from ..errors import ParameterError, check_int, check_memory, check_real, checked_keywords
-from ..models import Model, RigidBody, make_model
+from ..models import NLTV, Filter, Ground, Model, RigidBody, make_model
 from ..solvers import DoPri5, Record, Solver, SteadyState
 from .trajectory import Trajectory
 
-__all__ = ["simulate", "simulate_many"]
+__all__ = ["simulate", "simulate_many", "state_names", "state_size"]
 
 
 @checked_keywords
@@ -28,7 +30,7 @@ def simulate(
     solver: Solver | None = None,
     steady_state: SteadyState | bool | None = None,
     record: Record | None = None,
-    initial: str | tuple[float, float] = "static",
+    initial: str | Sequence[float] = "static",
     divergence: float | None = None,
     event_tol: float = 1e-12,
     threads: int | None = None,
@@ -54,13 +56,18 @@ def simulate(
     record : Record, optional
         What to keep of the time history (default ``Record()``: 64 samples per cycle over
         the last 20 cycles).
-    initial : "static" or (delta0, delta_dot0)
+    initial : "static", (delta0, delta_dot0) or a state vector of the model
         "static" (default): rest at the static deflection
         ``delta0 = eps_mean + (N + f_mean) / k_mean`` (f_mean the cycle mean of the
-        kinematic friction term), ``delta_dot0 = 0`` (paper section 7.1). Otherwise the
-        initial DTE (m) and its rate (m/s). Filter states start at zero (the rigid body at
-        rest); the "ground" spring starts pre-twisted by the mean friction torque it carries
-        (and the static deflection includes that torque).
+        kinematic friction term), ``delta_dot0 = 0`` (paper section 7.1).
+        (delta0, delta_dot0): the initial DTE (m) and its rate (m/s); filter states start
+        at zero (the rigid body at rest), and the "ground" spring starts pre-twisted by the
+        mean friction torque it carries (and the static deflection includes that torque).
+        A whole state vector of the model (2 numbers for "ltv" and "project", 4 for
+        "ground", ``3 + order`` for "filter", in the layout of docs/conventions.md §6),
+        e.g. the :attr:`Trajectory.final_state` of a previous run of the same model: the
+        run continues from it (it starts at phase 0, as every run does, so the final state
+        of a run of whole cycles continues it exactly). Finite numbers.
     divergence : float, optional
         Divergence threshold, m (> 0): the run stops with status "diverged" once
         ``|delta|`` or ``|delta'| / omega_n`` exceeds it. Default: 1000 times the static
@@ -135,7 +142,7 @@ def simulate_many(
     solver: Solver | None = None,
     steady_state: SteadyState | bool | None = None,
     record: Record | None = None,
-    initial: str | tuple[float, float] | Sequence[tuple[float, float]] = "static",
+    initial: str | Sequence[float] | Sequence[Sequence[float]] = "static",
     divergence: float | None = None,
     event_tol: float = 1e-12,
     threads: int | None = None,
@@ -143,8 +150,10 @@ def simulate_many(
     """Integrate many gear pairs at once, in parallel over the pairs.
 
     Same parameters as :func:`simulate`, with ``pairs`` a sequence of GearPair and
-    ``initial`` either "static", one (delta0, delta_dot0) for all, or one per pair. Every
-    point gets its own status: a diverging point does not affect the others.
+    ``initial`` either "static", one start for all ((delta0, delta_dot0) or a state
+    vector of the model), or one start per pair (each either form; an array of shape
+    (len(pairs), 2) or (len(pairs), number of states) too). Every point gets its own
+    status: a diverging point does not affect the others.
 
     Returns
     -------
@@ -188,7 +197,7 @@ def simulate_many(
             raise ParameterError(
                 "threads", threads, f"at most {numba.config.NUMBA_NUM_THREADS} on this machine"
             )
-    init = _initial(initial, len(pairs))
+    init = _initial(initial, len(pairs), state_size(mdl))
     _check_memory(len(pairs), cycles, record)
     from .pack import check_cost
 
@@ -217,26 +226,80 @@ def _check_memory(n: int, cycles: int, record: Record) -> None:
         check_memory("cycles", cycles, need, "each cycle keeps 16 bytes per point")
 
 
-def _initial(initial: Any, n: int) -> list[tuple[float, float]] | None:
+def state_size(model: Model) -> int:
+    """Number of states of the engine's state vector for ``model`` (docs/conventions.md §6)."""
+    return len(state_names(model))
+
+
+def state_names(model: Model) -> tuple[str, ...]:
+    """Names of the engine's states for ``model``, in the order of
+    :attr:`Trajectory.final_state` (docs/conventions.md §6): delta, delta_dot; then for
+    "ground" the rigid-body coordinate s and its rate; for "filter" its n states
+    (``filter_0`` .. ``filter_{n-1}``, the last one the filtered rigid-body velocity) and
+    the unfiltered rigid-body velocity (``rigid_velocity_raw``, an output only)."""
+    rb = model.rigid_body if isinstance(model, NLTV) else None
+    if isinstance(rb, Ground):
+        return ("delta", "delta_dot", "s", "s_dot")
+    if isinstance(rb, Filter):
+        filt = tuple(f"filter_{i}" for i in range(rb.order))
+        return ("delta", "delta_dot", *filt, "rigid_velocity_raw")
+    return ("delta", "delta_dot")
+
+
+def _allowed(nx: int, one: bool = False) -> str:
+    """What ``initial`` may be (``one``: what one start of a per-pair list may be)."""
+    text = "(delta0 m, delta_dot0 m/s)"
+    if nx != 2:
+        text += f" or a state vector of the model ({nx} numbers)"
+    return text if one else "'static', " + text
+
+
+def _start(field: str, item: Any, nx: int) -> tuple[float, ...] | None:
+    """One start as a tuple of 2 or ``nx`` finite numbers; None if ``item`` is not a flat
+    sequence of numbers (so that the caller can read it as one start per pair)."""
+    if isinstance(item, str):
+        return None
+    arr = np.asarray(item, dtype=object)
+    if arr.ndim != 1:
+        return None
+    if arr.size not in (2, nx):
+        expected = "2" if nx == 2 else f"2 or {nx}"
+        raise ParameterError(
+            field,
+            item,
+            _allowed(nx, one=field != "initial"),
+            f"{arr.size} numbers given; the model has {nx} states, so a start has {expected}",
+        )
+    return tuple(check_real(f"{field}[{j}]", v) for j, v in enumerate(arr.tolist()))
+
+
+def _initial(initial: Any, n: int, nx: int = 2) -> list[tuple[float, ...]] | None:
+    """The starts of ``n`` pairs of a model with ``nx`` states: None for the static start,
+    else one tuple of 2 numbers (delta0, delta_dot0) or ``nx`` (a whole state) per pair."""
     if isinstance(initial, str):
         if initial != "static":
-            raise ParameterError("initial", initial, "'static' or (delta0 m, delta_dot0 m/s)")
+            raise ParameterError("initial", initial, _allowed(nx))
         return None
     try:
         seq = list(initial)
     except TypeError:
-        raise ParameterError("initial", initial, "'static' or (delta0 m, delta_dot0 m/s)") from None
-    if len(seq) == 2 and all(not isinstance(v, Sequence) for v in seq):
-        d0 = check_real("initial[0]", seq[0])
-        v0 = check_real("initial[1]", seq[1])
-        return [(d0, v0)] * n
+        raise ParameterError("initial", initial, _allowed(nx)) from None
+    if seq and all(_is_number(v) for v in seq):  # one start for every pair
+        start = _start("initial", initial, nx)
+        return [start] * n  # type: ignore[list-item]
     if len(seq) != n:
-        raise ParameterError("initial", initial, f"one (delta0, delta_dot0) per pair ({n})")
+        raise ParameterError("initial", initial, f"{_allowed(nx)}, or one of those per pair ({n})")
     out = []
     for i, item in enumerate(seq):
         try:
-            d0, v0 = item
-        except (TypeError, ValueError):
-            raise ParameterError(f"initial[{i}]", item, "(delta0 m, delta_dot0 m/s)") from None
-        out.append((check_real(f"initial[{i}][0]", d0), check_real(f"initial[{i}][1]", v0)))
+            start = _start(f"initial[{i}]", item, nx)
+        except TypeError:
+            start = None
+        if start is None:
+            raise ParameterError(f"initial[{i}]", item, _allowed(nx, one=True))
+        out.append(start)
     return out
+
+
+def _is_number(value: Any) -> bool:
+    return np.ndim(value) == 0 and not isinstance(value, str)

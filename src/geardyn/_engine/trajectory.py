@@ -130,8 +130,10 @@ class Trajectory:
     period : int
         Period (in cycles) found by the steady-state test, 0 if none.
     final_state : array
-        State at the end of the run: (delta, delta_dot, then the rigid-body/filter states).
-        Its first two entries can start another run (``initial=``).
+        State at the end of the run: (delta, delta_dot, then the rigid-body/filter states;
+        docs/conventions.md §6). It can start another run of the same model
+        (``initial=``), which then continues this one; its first two entries can start a
+        run of any model.
     """
 
     pair: GearPair

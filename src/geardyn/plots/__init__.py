@@ -14,7 +14,8 @@ Exact LTV analyses
     :func:`harmonic_balance_plot`, :func:`subharmonic_plot`, :func:`floquet_plot`,
     :func:`periodic_response_plot`, :func:`spectrum_grid_plot`, :func:`shade_zones`
 Time integration
-    :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`
+    :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`,
+    :func:`frequency_response_plot` (run-up / run-down)
 Sweeps
     :func:`sweep_plot`
 """
@@ -29,6 +30,7 @@ from ._ltv import (
     subharmonic_plot,
 )
 from ._mesh import mesh_plot
+from ._response import frequency_response_plot
 from ._sweep import sweep_plot
 from ._time import sliding_velocity_plot, spectrum_plot, time_plot
 
@@ -44,5 +46,6 @@ __all__ = [
     "time_plot",
     "spectrum_plot",
     "sliding_velocity_plot",
+    "frequency_response_plot",
     "sweep_plot",
 ]
