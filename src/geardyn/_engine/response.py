@@ -52,7 +52,7 @@ __all__ = [
     "SAMPLES_PER_CYCLE",
 ]
 
-#: the values of ``direction``: "both" runs "up" then reports "up" and "down"
+#: the values of ``direction`` ("both": the run-up and the run-down)
 DIRECTIONS = ("up", "down", "both")
 #: how a point started (the categories of the ``start`` variable)
 STARTS = ("static", "previous")
