@@ -13,7 +13,9 @@ previous speed), with the default solver (DoPri5, rtol 1e-8) and with RK4.
 
 Also printed: the same linear-mesh run on one thread (``threads=1``: both directions as
 one batch per step), to show what the two cores give. Wall times are of one call each,
-after a warm-up call that loads (or compiles) the kernels.
+after a warm-up call that loads (or compiles) the kernels, with the CPU time of the
+process (about twice the wall time when both cores ran it; the VM is shared, so a CPU time
+well below that says the other core was busy elsewhere).
 
 Run: ``.venv/bin/python benchmarks/bench_frf.py [--quick]`` (quick: 100 speeds).
 """
@@ -47,10 +49,11 @@ def contact_available(pair: gd.GearPair) -> tuple[bool, str]:
 
 
 def timed(pair: gd.GearPair, speeds: np.ndarray, cycles: int, solver, threads=None):
-    t = time.perf_counter()
+    """(wall time s, CPU time s of the process, dataset) of one frequency response."""
+    t, c = time.perf_counter(), time.process_time()
     ds = gd.frequency_response(pair, speed_rpm=speeds, cycles=cycles, solver=solver,
                                threads=threads)  # fmt: skip
-    return time.perf_counter() - t, ds
+    return time.perf_counter() - t, time.process_time() - c, ds
 
 
 def summary(ds) -> str:
@@ -87,17 +90,17 @@ def main() -> None:
               f"{BACKLASH * 1e6:g} um run and its target (< 10 s on 2 cores) wait for "
               "it")  # fmt: skip
     for solver in (DoPri5(), RK4()):
-        t_lin, ds = timed(pair, speeds, cycles, solver)
-        print(f"{solver.name:>7}: linear mesh       {t_lin:7.2f} s  "
-              f"({t_lin / (2 * n) * 1e3:.2f} ms per point)  {summary(ds)}")  # fmt: skip
+        t_lin, c_lin, ds = timed(pair, speeds, cycles, solver)
+        print(f"{solver.name:>7}: linear mesh       {t_lin:7.2f} s  (CPU {c_lin:.2f} s; "
+              f"{t_lin / (2 * n) * 1e3:.2f} ms per point)  {summary(ds)}")  # fmt: skip
         if contact:
-            t_bl, dsb = timed(pair.replace(backlash=BACKLASH), speeds, cycles, solver)
-            print(f"{'':>7}  backlash {BACKLASH * 1e6:g} um    {t_bl:7.2f} s  "
-                  f"({t_bl / t_lin:.2f} x the linear mesh; target < 10 s)  "
+            t_bl, c_bl, dsb = timed(pair.replace(backlash=BACKLASH), speeds, cycles, solver)
+            print(f"{'':>7}  backlash {BACKLASH * 1e6:g} um    {t_bl:7.2f} s  (CPU {c_bl:.2f} "
+                  f"s; {t_bl / t_lin:.2f} x the linear mesh; target < 10 s)  "
                   f"{summary(dsb)}")  # fmt: skip
-        t_one, _ = timed(pair, speeds, cycles, solver, threads=1)
-        print(f"{'':>7}  linear, 1 thread  {t_one:7.2f} s  "
-              f"({t_one / t_lin:.2f} x the two-core run)")  # fmt: skip
+        t_one, c_one, _ = timed(pair, speeds, cycles, solver, threads=1)
+        print(f"{'':>7}  linear, 1 thread  {t_one:7.2f} s  (CPU {c_one:.2f} s; "
+              f"{t_one / t_lin:.2f} x the two-core run)")  # fmt: skip
 
 
 if __name__ == "__main__":
