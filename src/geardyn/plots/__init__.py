@@ -14,7 +14,8 @@ Exact LTV analyses
     :func:`harmonic_balance_plot`, :func:`subharmonic_plot`, :func:`floquet_plot`,
     :func:`periodic_response_plot`, :func:`spectrum_grid_plot`, :func:`shade_zones`
 Time integration
-    :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`
+    :func:`time_plot`, :func:`spectrum_plot`, :func:`sliding_velocity_plot`,
+    :func:`frequency_response_plot` (run-up / run-down)
 Periodic orbits and Floquet multipliers
     :func:`multiplier_plot`
 Sweeps
@@ -32,6 +33,7 @@ from ._ltv import (
 )
 from ._mesh import mesh_plot
 from ._orbit import multiplier_plot
+from ._response import frequency_response_plot
 from ._sweep import sweep_plot
 from ._time import sliding_velocity_plot, spectrum_plot, time_plot
 
@@ -48,5 +50,6 @@ __all__ = [
     "spectrum_plot",
     "sliding_velocity_plot",
     "multiplier_plot",
+    "frequency_response_plot",
     "sweep_plot",
 ]
