@@ -237,3 +237,64 @@ def test_contact_variables_roundtrip_and_sweep(baseline, tmp_path):
     ds = geardyn.sweep(p, [geardyn.analyses.LTV(cycles=50, steady_state=None)],
                        backlash=[50e-6, 100e-6, 1.0], progress=False)  # fmt: skip
     assert list(ds.status_ltv.values) == ["ok"] * 3
+
+
+# ----------------------------------------------------------- periodic orbits with impacts
+@pytest.mark.parametrize(
+    "model, law",
+    [("ltv", friction.NoFriction()), ("ltv", friction.Coulomb(0.1)),
+     ("nltv", friction.Coulomb(0.1)), ("nltv", friction.Arctan(0.1, 0.01))],
+)  # fmt: skip
+def test_orbit_through_impacts_matches_finite_differences(baseline, model, law):
+    """An impacting orbit (the teeth apart ~40 % of each cycle, one impact per cycle): its
+    monodromy, with the saltation matrices of separation and impact, agrees with finite
+    differences of the map that step over both (1e-6); without them it does not. The
+    orbit is where a long plain run settles (1e-9, scaled state)."""
+    from geardyn._engine.pack import pack
+    from geardyn._engine.spec import RunSpec
+    from geardyn._orbits.shooting import MapProblem
+    from geardyn.models import make_model
+
+    p = _pair(baseline, 0.98, damping_ratio=0.01, friction=law, backlash=100e-6)
+    # Fixed RK4 steps: the variational equations are then the exact derivative of the
+    # discrete map (with DoPri5 the differences also see the step-size control reacting to
+    # the kink of the friction load at W = 0: ~5e-6). Events located to 1e-18 s: differences
+    # of h ~ 1e-11 m would otherwise see the location tolerance.
+    sol = solvers.RK4(steps_per_cycle=4000)
+    orb = geardyn.periodic_orbit(p, model=model, solver=sol, search_cycles=400, event_tol=1e-18)
+    assert orb.status == "ok", orb.message
+    spec = RunSpec(make_model(model, None), sol, None, solvers.Record(samples_per_cycle=0), 1,
+                   None, 1e-18)  # fmt: skip
+    b = pack([p], spec, None)
+    prob = MapProblem(b, int(sol.scheme))
+    bad = MapProblem(b, int(sol.scheme), saltation=False)
+    x = orb.state
+    jac = prob.evaluate(x[None, :], np.array([0])).jac[0]
+    jac_bad = bad.evaluate(x[None, :], np.array([0])).jac[0]
+    sc = prob.scale[0]
+    cols = []
+    for c in range(x.size):
+        h = 1e-6 * sc[c]
+        xs = np.array([x, x])
+        xs[0, c] += h
+        xs[1, c] -= h
+        val = prob.evaluate(xs, np.array([0, 0]), jacobian=False)
+        cols.append((val.x[0] - val.x[1]) / (2 * h))
+    fd = np.column_stack(cols)
+
+    def err(a):
+        return np.max(np.abs((a - fd) * sc[None, :] / sc[:, None])) / np.max(
+            np.abs(fd * sc[None, :] / sc[:, None])
+        )
+
+    assert err(jac) < 1e-6
+    assert err(jac_bad) > 1e-3
+    assert orb.stable
+    cycles = 400 + int(math.log(1e-13) / math.log(orb.spectral_radius))
+    run = geardyn.simulate(p, model=model, cycles=cycles, solver=sol, record=solvers.Record(0),
+                           event_tol=1e-18)  # fmt: skip
+    assert run.separated_fraction(10) > 0.1
+    if orb.stable:
+        wn = math.sqrt(p.mean_stiffness / p.equivalent_mass)
+        scale = p.deflection_scale * np.array([1.0, wn])
+        assert np.max(np.abs(run.final_state[:2] - orb.state) / scale) < 1e-9

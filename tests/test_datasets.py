@@ -29,6 +29,7 @@ MEANINGS = {
     "kind": " ".join(KINDS),
     "reason": " ".join(gd.codes.FailureCode.labels()),
     "verdict": " ".join(gd.codes.OrbitVerdict.labels()),
+    "contact": " ".join(gd.codes.ContactState.labels()),
 }
 
 
@@ -42,6 +43,8 @@ def _family(name: str) -> str | None:
         return "reason"
     if "verdict" in name:
         return "verdict"
+    if name == "contact":
+        return "contact"
     return None
 
 
@@ -151,10 +154,12 @@ def test_one_flag_meanings_per_family_across_all_files(written):
             if _family(vname) and datasets.is_categorical(var.attrs):
                 seen.setdefault((_family(vname), origin), set()).add(var.attrs["flag_meanings"])
     # the reasons of failed points are sweep variables (a single result has its status and
-    # failure as attributes, a PeriodicOrbit its verdict)
+    # failure as attributes, a PeriodicOrbit its verdict); the contact state is a record of
+    # a time history (trajectories, the figures that keep one)
     expect = {(f, o) for f in MEANINGS for o in ("figure", "sweep", "result")} - {
         ("reason", "result"),
         ("verdict", "result"),
+        ("contact", "sweep"),  # a sweep stores per-point numbers, not a run's record
     }
     assert seen == {key: {MEANINGS[key[0]]} for key in expect}
 

@@ -50,7 +50,7 @@ def _rhs(b, t, x, modes):
     j = int(np.searchsorted(seg[: ip[K.Q_NSEG], K.F_T1], tau))
     xa = np.concatenate([x, np.eye(nx).ravel()])
     dx = np.zeros(nx + nx * nx)
-    aux = np.zeros(8 + 3 * nx)
+    aux = np.zeros(K.NA + 3 * nx)
     cf = K._coeffs_py(t, j, p, ip, seg, kf, ef)
     K._state_py(xa, dx, j, p, ip, seg, fp, flt, np.asarray(modes, np.int64), aux, cf)
     return dx[:nx].copy(), dx[nx:].reshape(nx, nx), aux

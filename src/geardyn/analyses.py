@@ -341,6 +341,14 @@ class _TimeIntegration(Analysis):
             f"p2p_{sfx}": Variable(units="m", description=f"peak-to-peak DTE, {sfx.upper()} model"),
             f"cycles_{sfx}": Variable(units="1", description="mesh cycles integrated"),
             f"status_{sfx}": Variable(dtype="status", description=f"{sfx.upper()} run status"),
+            f"separated_{sfx}": Variable(
+                units="1",
+                description="fraction of the last p2p_cycles cycles with the teeth apart "
+                "(GearPair.backlash; 0 for the linear mesh)",
+            ),
+            f"impacts_{sfx}": Variable(
+                units="1", description="drive- and back-flank impacts per mesh cycle"
+            ),
         }
 
     def _model(self) -> Model:
@@ -381,11 +389,21 @@ class _TimeIntegration(Analysis):
             f"p2p_{sfx}": np.array([t.peak_to_peak(cycles=self.p2p_cycles) for t in trajs]),
             f"cycles_{sfx}": np.array([float(t.cycles) for t in trajs]),
             f"status_{sfx}": np.array([str(t.status) for t in trajs], dtype=object),
+            f"separated_{sfx}": np.array([_contact(t, self.p2p_cycles)[0] for t in trajs]),
+            f"impacts_{sfx}": np.array([_contact(t, self.p2p_cycles)[1] for t in trajs]),
             MESSAGE: np.array(
                 [t.message if t.status == "failed" else "" for t in trajs], dtype=object
             ),  # fmt: skip
             REASON: np.array([t.failure.label for t in trajs], dtype=object),
         }
+
+
+def _contact(t, cycles: int) -> tuple[float, float]:
+    """(separated fraction, impacts per cycle) of a run; NaN where it diverged or failed."""
+    if t.status in (Status.DIVERGED, Status.FAILED):
+        return np.nan, np.nan
+    drive, back = t.impacts_per_cycle(cycles)
+    return t.separated_fraction(cycles), drive + back
 
 
 #: the starts of the time-integration analyses

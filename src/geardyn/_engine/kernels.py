@@ -413,6 +413,52 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     n1 = seg[j, F_N1]
     stuck0 = False
     stuck1 = False
+    back = False
+    dl0 = 0.0  # d(flank load)/d delta, d(flank load)/d delta' (backlash runs)
+    dl1 = 0.0
+    if ip[Q_BL] == 1:
+        cs = modes[2]
+        lw = aux[A_W]
+        lf = 0.0
+        if cs == _CS_APART:
+            aux[ga + 0] = 0.0
+            aux[ga + 1] = 0.0
+        elif cs == _CS_DRIVE:
+            if lw > 0.0:
+                lf, dl0, dl1 = lw, k, c
+        else:
+            back = True
+            if lw < 0.0:
+                lf, dl0, dl1 = -lw, -k, -c
+        n0 = n0 * lf / p[P_NTOT]
+        n1 = n1 * lf / p[P_NTOT]
+        if back:  # the back flank's positions and levers, as in _state
+            xip0 = p[P_XIAB] - xip0
+            xip1 = p[P_XIAB] - xip1
+            xig0 = p[P_L] - xip0
+            xig1 = p[P_L] - xip1
+            w0 = p[P_AP] * xip0 + p[P_AG] * xig0
+            w1 = p[P_AP] * xip1 + p[P_AG] * xig1
+            if rho:
+                r0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
+                r1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
+        if dl0 != 0.0 or dl1 != 0.0:
+            # the friction load follows the mesh force: d f = sum mu_i s_i w_i dL (the
+            # load of a stuck pair does not enter: its force is set by dV_s/dt = 0)
+            for i in range(2):
+                si = seg[j, F_N0 + i] / p[P_NTOT]
+                if not si > 0.0:
+                    continue
+                if nl == _MODEL_NLTV and modes[i] == _MODE_STICK and ip[Q_FRIC] != _FR_ARCTAN:
+                    continue
+                w = w0 if i == 0 else w1
+                r = r0 if i == 0 else r1
+                m = aux[i] * si
+                aux[ga + 0] += m * w * dl0 / me
+                aux[ga + 1] += m * w * dl1 / me
+                if rho:
+                    aux[gu + 0] += m * r * dl0 / mr
+                    aux[gu + 1] += m * r * dl1 / mr
     if nl == _MODEL_NLTV:
         for i in range(2):
             ni = n0 if i == 0 else n1
@@ -465,7 +511,7 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     if stuck0 or stuck1:
         # mu of the stuck pairs solves B mu = -a(x), a affine in x (see _state)
         tc = p[P_TC]
-        xdot = p[P_PB] / tc
+        xdot = -p[P_PB] / tc if back else p[P_PB] / tc
         wd = xdot * (p[P_AP] - p[P_AG])
         rd = xdot * (p[P_IRP] + p[P_IRG])
         rf = 1.0 if rho else 0.0
@@ -525,16 +571,16 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
 
 
 @njit(cache=True)
-def _vs_gradient(i, t, x, p, ip, nx, grad):
-    """Gradient of V_s,i in the state into ``grad`` (nx); returns dV_s,i/dt at fixed state."""
+def _vs_gradient(i, t, x, p, ip, nx, grad, back):
+    """Gradient of V_s,i in the state into ``grad`` (nx); returns dV_s,i/dt at fixed state
+    (on the back flank if ``back``)."""
     tc = p[P_TC]
-    tau = t / tc
-    xip = p[P_XIA] + (tau + 1.0 - i) * p[P_PB]
+    xip = _position(i, t, p, back)
     xig = p[P_L] - xip
     for kk in range(nx):
         grad[kk] = 0.0
     grad[1] = -(p[P_AP] * xip + p[P_AG] * xig)
-    xdot = p[P_PB] / tc
+    xdot = -p[P_PB] / tc if back else p[P_PB] / tc
     gt = -xdot * (p[P_WG] + p[P_WP]) - xdot * (p[P_AP] - p[P_AG]) * x[1]
     if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:
         iu = 1 + ip[Q_FORD] if ip[Q_RB] == _RB_FILTER else 3
@@ -544,19 +590,29 @@ def _vs_gradient(i, t, x, p, ip, nx, grad):
 
 
 @njit(cache=True)
-def _saltate(i, old, t, x, fm, fp_, p, ip, grad):
+def _saltate(i, old, t, x, fm, fp_, p, ip, grad, aux, back):
     """Multiply Phi (in ``x[nx:]``) by the saltation matrix of the event of pair ``i``.
 
     ``fm``, ``fp_``: the right-hand sides before and after the switch at the event state.
     A Coulomb reversal or the entry into sticking (switching function g = V_s,i):
     ``S = I + (f+ - f-) n^T / (n^T f- + dg/dt)``, n the gradient of V_s,i. The exit from
-    sticking (|mu| reaching its bound) has f+ = f- there: S = I. Returns the denominator
-    ``n^T f- + dg/dt`` relative to its terms (small: a grazing reversal), or 1.
+    sticking (|mu| reaching its bound) has f+ = f- there: S = I. A contact switch (``i = 2``,
+    ``old`` the contact state left): g = +-(delta - eps) (+ b), n = +-e_delta, dg/dt = -+eps'.
+    Returns the denominator ``n^T f- + dg/dt`` relative to its terms (small: a graze), or 1.
     """
-    if old == _MODE_STICK:
-        return 1.0
     nx = ip[Q_NX]
-    gt = _vs_gradient(i, t, x, p, ip, nx, grad)
+    if i == 2:
+        sgn = 1.0  # g = x (leaving the drive flank) or x + b (reaching the back flank)
+        if old == _CS_BACK or (old == _CS_APART and aux[A_X] > -0.5 * p[P_BL]):
+            sgn = -1.0
+        for kk in range(nx):
+            grad[kk] = 0.0
+        grad[0] = sgn
+        gt = -sgn * (x[1] - aux[A_XD])  # eps' = delta' - x'
+    elif old == _MODE_STICK:
+        return 1.0
+    else:
+        gt = _vs_gradient(i, t, x, p, ip, nx, grad, back)
     den = gt
     scale = abs(gt)
     for kk in range(nx):
@@ -1861,9 +1917,10 @@ def _point_py(
                         _project_stuck(tend, x, j, p, ip, seg, modes)
                     elif ev == 2:
                         _project_stuck(tend, x, j, p, ip, seg, modes)
-                    if nvar > 0 and ip[Q_NOSALT] == 0 and ev < 2:  # Phi times the saltation
+                    if nvar > 0 and ip[Q_NOSALT] == 0:  # Phi times the saltation matrix
                         _rhs(tend, x, ft, j, p, ip, seg, kf, ef, fp, flt, modes, aux)
-                        gz = _saltate(ev, old, tend, x, fs, ft, p, ip, xs)
+                        # a friction event keeps the flank; a contact event: the old one
+                        gz = _saltate(ev, old, tend, x, fs, ft, p, ip, xs, aux, _on_back(ip, modes))
                         if gz < grazing:
                             grazing = gz
                         evals += 1

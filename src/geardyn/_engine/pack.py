@@ -515,13 +515,6 @@ def variational(batch: Batch, *, saltation: bool = True) -> Batch:
     ``saltation=False`` leaves out the saltation matrices at friction events: a wrong
     Jacobian, for the tests that show the term matters.
     """
-    if np.any(batch.IP[:, K.Q_BL] == 1):
-        raise ParameterError(
-            "GearPair.backlash",
-            "set",
-            "None for periodic orbits in this version",
-            "the saltation matrices of contact events are not integrated yet",
-        )
     nx = int(batch.IP[0, K.Q_NX])
     n = batch.P.shape[0]
     IP = batch.IP.copy()

@@ -500,6 +500,8 @@ class Trajectory:
         import xarray as xr
 
         ev = self.events
+        names = np.asarray(ContactState.labels())
+        contact, cattrs = datasets.encode(names[self.contact.astype(int)], names)
         if getattr(getattr(self.model, "rigid_body", None), "name", "") == "ground":
             extra = ("rigid-body coordinate s", "m")
         else:
@@ -517,15 +519,7 @@ class Trajectory:
                 "rigid_extra": (("time",), self.rigid_extra, _meta(extra[1], extra[0])),
                 "phase": (("time",), self.phase, _meta("1", "mesh phase t / t_c (mod 1)")),
                 "mu": (("time", "tooth_pair"), self.mu, _meta("1", "friction coefficient")),
-                "contact": (
-                    ("time",),
-                    self.contact,
-                    {
-                        **_meta("1", "contact state"),
-                        "flag_values": np.array([0, 1, 2], np.int8),
-                        "flag_meanings": " ".join(ContactState.labels()),
-                    },
-                ),
+                "contact": (("time",), contact, {**_meta("1", "contact state"), **cattrs}),
                 "mesh_force": (
                     ("time",),
                     self.recorded_mesh_force,
@@ -630,7 +624,7 @@ class Trajectory:
             rigid_velocity=ds["rigid_velocity"].values,
             rigid_extra=ds["rigid_extra"].values,
             mu=ds["mu"].values,
-            contact=ds["contact"].values.astype(np.int8) if "contact" in ds else ones,
+            contact=_contact_codes(ds) if "contact" in ds else ones,
             recorded_mesh_force=ds["mesh_force"].values if "mesh_force" in ds else nan,
             cycle_separated=ds["cycle_separated"].values if "cycle_separated" in ds else sep,
             cycle_impacts=ds["cycle_impacts"].values.astype(np.int64)
@@ -648,6 +642,13 @@ class Trajectory:
             final_state=np.asarray(json.loads(a["final_state_json"]), dtype=float),
             settings=json.loads(a["settings_json"]),
         )
+
+
+def _contact_codes(ds) -> NDArray[np.int8]:
+    """ContactState codes of a saved record (by the file's own flag_meanings)."""
+    names = datasets.decode(ds["contact"])
+    lookup = {c.label: int(c) for c in ContactState}
+    return np.array([lookup[str(n)] for n in names], dtype=np.int8)
 
 
 def _meta(units: str, long_name: str) -> dict[str, str]:

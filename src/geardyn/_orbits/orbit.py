@@ -303,7 +303,8 @@ def periodic_orbit(
         doubling).
     initial : "ltv", "static" or a state, optional
         Start of Newton's method: "ltv" (default) the exact periodic state of the LTV model
-        at phase 0 (one Newton step on the LTV model's affine one-cycle map); "static"
+        at phase 0 (one Newton step on the LTV model's affine one-cycle map, of the linear
+        mesh if the pair has a backlash); "static"
         rest at the static deflection; or (delta0 m, delta_dot0 m/s),
         or every orbit state (see :attr:`PeriodicOrbit.state`).
     solver : geardyn.solvers.RK4 or DoPri5, optional
@@ -458,7 +459,8 @@ def _ltv_start(pairs: list[GearPair], spec: RunSpec) -> np.ndarray:
 
     ltv = RunSpec(LTV(), spec.solver, None, Record(samples_per_cycle=0), 1, spec.divergence,
                   spec.event_tol)  # fmt: skip
-    batch = pack(pairs, ltv, None)
+    linear = [p if p.backlash is None else p.replace(backlash=None) for p in pairs]
+    batch = pack(linear, ltv, None)  # the linear mesh: its map is affine
     prob = MapProblem(batch, int(spec.solver.scheme))
     x0 = batch.X0[:, :2].copy()
     val = prob.evaluate(x0, np.arange(len(pairs)))
