@@ -11,6 +11,9 @@ module             holds
 ``batch``          vectorised paths for many pairs at once (Floquet maps, zones)
 ``floquet``        the verbs and results: :func:`floquet`, :func:`periodic_response`,
                    :func:`ltv_response`, the ``*_many`` batches, :func:`floquet_zones`
+``contact``        the exact piecewise solution of the backlash (contact-loss) model:
+                   :func:`~geardyn._ltv.contact.exact_contact_run`; both flanks' geometry
+                   and friction torques (docs/conventions.md §9.1)
 =================  ========================================================================
 
 Imports ``_model`` and the layers below it; never ``_engine``, ``_sweep`` or ``plots``.
