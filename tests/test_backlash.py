@@ -298,3 +298,37 @@ def test_orbit_through_impacts_matches_finite_differences(baseline, model, law):
         wn = math.sqrt(p.mean_stiffness / p.equivalent_mass)
         scale = p.deflection_scale * np.array([1.0, wn])
         assert np.max(np.abs(run.final_state[:2] - orb.state) / scale) < 1e-9
+
+
+@pytest.mark.parametrize("law", [friction.NoFriction(), friction.Coulomb(0.1)])
+@pytest.mark.parametrize(
+    "zeta, f_ratio, backlash", [(0.01, 0.98, 100e-6), (0.05, 1.0, 100e-6), (0.01, 1.0, 5e-6)]
+)
+def test_engine_against_the_exact_piecewise_solution(baseline, law, zeta, f_ratio, backlash):
+    """The compiled engine (DoPri5 rtol 1e-14) against the exact piecewise solution
+    (geardyn._ltv.contact.exact_contact_run: matrix exponentials / Taylor series per segment
+    and contact state, events by root finding; itself checked in test_backlash_exact.py),
+    LTV friction, 30 cycles through separation and impacts (drive, and back for the 5 um
+    gap): per-cycle p2p and separated fraction to 1e-8, impact counts exactly, contact
+    event times to 1e-12 of the mesh period over the first cycles and 1e-11 over 30."""
+    from geardyn._ltv.contact import exact_contact_run
+
+    p = _pair(baseline, f_ratio, damping_ratio=zeta, friction=law, backlash=backlash)
+    tighter = solvers.DoPri5(rtol=1e-14, atol=1e-20)
+    run = geardyn.simulate(p, model="ltv", cycles=30, solver=tighter, event_tol=1e-16,
+                           record=solvers.Record(samples_per_cycle=0, events=100_000))  # fmt: skip
+    ex = exact_contact_run(p, cycles=30, initial=tuple(run_start(p)))
+    assert ex.status == "ok" and run.status in ("ok", "not_converged")
+    np.testing.assert_allclose(run.cycle_max - run.cycle_min, ex.peak_to_peak, rtol=1e-8)
+    np.testing.assert_allclose(run.cycle_separated, ex.separated_fraction, rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(run.cycle_impacts[:, 0], ex.drive_impacts)
+    np.testing.assert_array_equal(run.cycle_impacts[:, 1], ex.back_impacts)
+    contact_kinds = {"separation", "drive_impact", "back_impact", "back_separation"}
+    t_exact = np.array([t for t, k in ex.events if k in contact_kinds])
+    t_engine = run.events[run.events[:, 1] == 2, 0]
+    assert t_engine.size == t_exact.size > 0
+    # the first events to 1e-12 t_c; over 30 cycles the rounding of both computations
+    # accumulates (a 1e-17 m error in delta at 5 cm/s is 2e-16 s, 1e-12 t_c)
+    early = t_exact < 3 * p.mesh_period
+    np.testing.assert_allclose(t_engine[early], t_exact[early], rtol=0, atol=1e-12 * p.mesh_period)
+    np.testing.assert_allclose(t_engine, t_exact, rtol=0, atol=1e-11 * p.mesh_period)
