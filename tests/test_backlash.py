@@ -332,3 +332,31 @@ def test_engine_against_the_exact_piecewise_solution(baseline, law, zeta, f_rati
     early = t_exact < 3 * p.mesh_period
     np.testing.assert_allclose(t_engine[early], t_exact[early], rtol=0, atol=1e-12 * p.mesh_period)
     np.testing.assert_allclose(t_engine, t_exact, rtol=0, atol=1e-11 * p.mesh_period)
+
+
+def test_exact_solver_through_simulate(baseline, tmp_path):
+    """solvers.Exact() gives the exact piecewise solution as a Trajectory: the same numbers
+    as the compiled engine at tight tolerance (per-cycle p2p 1e-8, separated fraction 1e-8,
+    impacts exact), contact state and mesh force in its record; refused where it does not
+    apply, naming the field."""
+    p = _pair(baseline, 0.98, damping_ratio=0.01, friction=friction.Coulomb(0.1), backlash=1e-4)
+    rec = solvers.Record(samples_per_cycle=64, cycles=5)
+    ex = geardyn.simulate(p, model="ltv", cycles=20, solver=solvers.Exact(), record=rec)
+    run = geardyn.simulate(p, model="ltv", cycles=20, solver=TIGHT, record=rec)
+    assert ex.status == "ok" and ex.solver.name == "exact"
+    np.testing.assert_allclose(ex.cycle_max - ex.cycle_min, run.cycle_max - run.cycle_min,
+                               rtol=1e-8)  # fmt: skip
+    np.testing.assert_allclose(ex.cycle_separated, run.cycle_separated, atol=1e-8)
+    np.testing.assert_array_equal(ex.cycle_impacts, run.cycle_impacts)
+    np.testing.assert_allclose(ex.delta, run.delta, rtol=0, atol=1e-8 * run.peak_to_peak())
+    np.testing.assert_array_equal(ex.contact, run.contact)
+    assert ex.separated_fraction(5) == pytest.approx(run.separated_fraction(5), abs=1e-8)
+    ex.to_dataset().to_netcdf(tmp_path / "exact.nc")
+    with pytest.raises(geardyn.ParameterError, match="model"):
+        geardyn.simulate(p, model="nltv", solver=solvers.Exact())
+    with pytest.raises(geardyn.ParameterError, match="backlash"):
+        geardyn.simulate(p.replace(backlash=None), model="ltv", solver=solvers.Exact())
+    with pytest.raises(geardyn.ParameterError, match="steady_state"):
+        geardyn.simulate(p, model="ltv", solver=solvers.Exact(), steady_state=True)
+    with pytest.raises(geardyn.ParameterError, match="Exact.graze_tol"):
+        solvers.Exact(graze_tol=0.0)

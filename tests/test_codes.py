@@ -22,7 +22,7 @@ BASE = gd.GearPair.vaishya_singh_2001()
 
 #: every code, pinned: stored results and numba's cached kernels rely on these numbers
 FROZEN = {
-    codes.Scheme: {"RK4": 0, "DOPRI5": 1},
+    codes.Scheme: {"RK4": 0, "DOPRI5": 1, "EXACT": 2},
     codes.ModelCode: {"LTV": 0, "NLTV": 1},
     codes.RigidBodyCode: {"PROJECT": 0, "FILTER": 1, "GROUND": 2},
     codes.FrictionCode: {"NONE": 0, "COULOMB": 1, "ARCTAN": 2, "KELLEY_LEMANSKI": 3},

@@ -67,6 +67,8 @@ class Scheme(Code):
 
     RK4 = 0
     DOPRI5 = 1
+    #: the exact piecewise solution of the LTV contact model (not a kernel scheme)
+    EXACT = 2
 
 
 class ModelCode(Code):

@@ -28,7 +28,7 @@ from .errors import (
     from_registry,
 )
 
-__all__ = ["Solver", "RK4", "DoPri5", "SteadyState", "Record", "SOLVERS", "make_solver"]
+__all__ = ["Solver", "RK4", "DoPri5", "Exact", "SteadyState", "Record", "SOLVERS", "make_solver"]
 
 
 class Solver:
@@ -151,7 +151,39 @@ class DoPri5(Solver):
 
 #: The solvers by name ("rk4", "dopri5"): the one list of solver names (command line,
 #: analyses, stored trajectories).
-SOLVERS: dict[str, type[Solver]] = {cls.name: cls for cls in (RK4, DoPri5)}
+@dataclass(frozen=True)
+class Exact(Solver):
+    """The exact piecewise solution of the LTV model with a backlash (docs/conventions.md
+    §9.1): per segment of the mesh cycle and contact state, the augmented matrix
+    exponential (or, where friction follows the dynamic load, the segment's Taylor series
+    summed to rounding); contact switches and load clips by root finding on the exact
+    solution. No steps, no tolerance.
+
+    For :func:`geardyn.simulate` with ``model="ltv"``, a pair with a ``backlash``, a
+    ``Rectangular`` stiffness and ``Coulomb`` or ``NoFriction`` friction; no steady-state
+    test (it runs the cycles asked). About 30-50 ms per mesh cycle: a reference, not a
+    fast path.
+
+    Parameters
+    ----------
+    graze_tol : float
+        A guard's minimum within this many static deflections (N / k_mean) of zero counts
+        as a graze (reported as an event, no switch); in (0, 1e-3], default 1e-9.
+    """
+
+    graze_tol: float = 1e-9
+    scheme: ClassVar[Scheme] = Scheme.EXACT
+    name: ClassVar[str] = Scheme.EXACT.label
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "graze_tol",
+            check_real("Exact.graze_tol", self.graze_tol, lo=0.0, hi=1e-3, lo_open=True),
+        )
+
+
+SOLVERS: dict[str, type[Solver]] = {cls.name: cls for cls in (RK4, DoPri5, Exact)}
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 from .._model.pair import GearPair
 from ..errors import ParameterError, check_int, check_memory, check_real, checked_keywords
 from ..models import NLTV, Filter, Ground, Model, RigidBody, make_model
-from ..solvers import DoPri5, Record, Solver, SteadyState
+from ..solvers import DoPri5, Exact, Record, Solver, SteadyState
 from .trajectory import Trajectory
 
 __all__ = ["simulate", "simulate_many", "state_names", "state_size"]
@@ -49,8 +49,9 @@ def simulate(
         Rigid-body treatment of the NLTV model (default "project"); not allowed for LTV.
     cycles : int
         Mesh cycles to integrate (>= 1), or the budget when ``steady_state`` is set.
-    solver : geardyn.solvers.RK4 or geardyn.solvers.DoPri5, optional
-        Default ``DoPri5()`` (rtol 1e-8).
+    solver : geardyn.solvers.RK4, DoPri5 or Exact, optional
+        Default ``DoPri5()`` (rtol 1e-8). ``Exact()``: the exact piecewise solution of the
+        LTV model with a backlash (no steps; a reference, 30-50 ms per cycle).
     steady_state : SteadyState or bool, optional
         Stop once successive cycles agree (True: ``SteadyState()``).
     record : Record, optional
@@ -199,14 +200,20 @@ def simulate_many(
             )
     init = _initial(initial, len(pairs), state_size(mdl))
     _check_memory(len(pairs), cycles, record)
+    from .spec import RunSpec
+
+    spec = RunSpec(mdl, solver, steady_state, record, cycles, divergence, event_tol)
+    if isinstance(solver, Exact):
+        from .exact import check_exact, run_exact
+
+        check_exact(pairs, spec)
+        return run_exact(pairs, spec, init)
     from .pack import check_cost
 
     check_cost(pairs, mdl, solver, cycles)
 
     from .run import run
-    from .spec import RunSpec
 
-    spec = RunSpec(mdl, solver, steady_state, record, cycles, divergence, event_tol)
     return run(pairs, spec, init, threads)
 
 
