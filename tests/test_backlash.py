@@ -360,3 +360,27 @@ def test_exact_solver_through_simulate(baseline, tmp_path):
         geardyn.simulate(p, model="ltv", solver=solvers.Exact(), steady_state=True)
     with pytest.raises(geardyn.ParameterError, match="Exact.graze_tol"):
         solvers.Exact(graze_tol=0.0)
+
+
+@pytest.mark.parametrize("zeta, f_ratio, cycles", [(0.05, 1.0, 120), (0.01, 0.98, 400)])
+def test_steady_state_against_the_exact_solution(baseline, zeta, f_ratio, cycles):
+    """Once settled, engine (DoPri5 rtol 1e-14) and exact solution agree on the steady p2p
+    to 1e-8 and on the phases of the contact events of the last cycles to 1e-12 t_c (the
+    transient before carries the engine's accumulated error, up to ~5e-12 t_c)."""
+    from geardyn._ltv.contact import exact_contact_run
+
+    p = _pair(baseline, f_ratio, damping_ratio=zeta, friction=friction.Coulomb(0.1),
+              backlash=100e-6)  # fmt: skip
+    finest = solvers.DoPri5(rtol=1e-14, atol=1e-20)
+    rec = solvers.Record(samples_per_cycle=0, events=10**5)
+    run = geardyn.simulate(p, model="ltv", cycles=cycles, solver=finest, record=rec)
+    ex = exact_contact_run(p, cycles=cycles, initial=tuple(run_start(p)))
+    assert run.separated_fraction(1) > 0.1
+    np.testing.assert_allclose(run.peak_to_peak(), ex.peak_to_peak[-1], rtol=1e-8)
+    np.testing.assert_allclose(run.separated_fraction(1), ex.separated_fraction[-1], atol=1e-8)
+    kinds = {"separation", "drive_impact", "back_impact", "back_separation"}
+    t_exact = np.array([t for t, k in ex.events if k in kinds])
+    t_engine = run.events[run.events[:, 1] == 2, 0]
+    last = t_exact > (cycles - 2) * p.mesh_period
+    assert last.sum() >= 2
+    np.testing.assert_allclose(t_engine[last], t_exact[last], rtol=0, atol=1e-12 * p.mesh_period)

@@ -438,7 +438,8 @@ def pack(
         P[k, K.P_DIV] = divergence_threshold(dref, divergence)
         P[k, K.P_DREF] = dref
         P[k, K.P_VREF] = wn
-        P[k, K.P_EVTOL] = max(event_tol, 8.0 * np.finfo(float).eps * tc)
+        evtol = event_tol if pair.backlash is None else min(event_tol, 1e-13 * tc)
+        P[k, K.P_EVTOL] = max(evtol, 8.0 * np.finfo(float).eps * tc)
         if isinstance(solver, DoPri5):
             P[k, K.P_RTOL] = solver.rtol
             P[k, K.P_ATOL] = solver.atol

@@ -74,7 +74,9 @@ def simulate(
         ``|delta|`` or ``|delta'| / omega_n`` exceeds it. Default: 1000 times the static
         deflection scale ``N / k_min + max |eps|`` of the pair.
     event_tol : float
-        Time tolerance of the friction events, s (> 0, default 1e-12).
+        Time tolerance of the friction events, s (> 0, default 1e-12). With a backlash the
+        events are located to at most 1e-13 of the mesh period (whichever is tighter), so
+        that their times are good to 1e-12 t_c.
     threads : int, optional
         numba threads for this call (default: numba's current setting).
 
