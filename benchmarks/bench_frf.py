@@ -8,6 +8,9 @@ previous speed), with the default solver (DoPri5, rtol 1e-8) and with RK4.
 
 * With contact loss: the same work with ``backlash = 100e-6`` m, against the linear mesh
   (``backlash = None``) as the baseline in the same run; target under 10 s on 2 cores.
+  The last lines say which solver meets the target and how far RK4's backlash response
+  is from DoPri5's (peak-to-peak and separated fraction, point by point; a point where
+  the two follow different coexisting branches is counted, not compared).
 * Until the engine integrates contact loss (it refuses a pair with a backlash), the
   script says so and times the linear mesh only.
 
@@ -89,6 +92,7 @@ def main() -> None:
         print(f"   so only the linear mesh (backlash None) is timed; the backlash = "
               f"{BACKLASH * 1e6:g} um run and its target (< 10 s on 2 cores) wait for "
               "it")  # fmt: skip
+    backlash_runs = {}
     for solver in (DoPri5(), RK4()):
         t_lin, c_lin, ds = timed(pair, speeds, cycles, solver)
         print(f"{solver.name:>7}: linear mesh       {t_lin:7.2f} s  (CPU {c_lin:.2f} s; "
@@ -98,9 +102,35 @@ def main() -> None:
             print(f"{'':>7}  backlash {BACKLASH * 1e6:g} um    {t_bl:7.2f} s  (CPU {c_bl:.2f} "
                   f"s; {t_bl / t_lin:.2f} x the linear mesh; target < 10 s)  "
                   f"{summary(dsb)}")  # fmt: skip
+            backlash_runs[solver.name] = (t_bl, dsb)
         t_one, c_one, _ = timed(pair, speeds, cycles, solver, threads=1)
         print(f"{'':>7}  linear, 1 thread  {t_one:7.2f} s  (CPU {c_one:.2f} s; "
               f"{t_one / t_lin:.2f} x the two-core run)")  # fmt: skip
+    if backlash_runs:
+        verdict(backlash_runs, n)
+
+
+def verdict(runs: dict, n: int, target: float = 10.0) -> None:
+    """Which solver meets the target with the backlash, and RK4 against DoPri5."""
+    for name, (t, _) in runs.items():
+        if n != 1000:
+            print(f"{name}: {t:.2f} s for {2 * n} runs (the target, < {target:g} s, is for the "
+                  "full run of 2 x 1000 speeds)")  # fmt: skip
+            continue
+        print(f"target (2 x 1000 speeds with backlash < {target:g} s): {name} "
+              f"{'MEETS' if t < target else 'MISSES'} it ({t:.2f} s)")  # fmt: skip
+    if {"dopri5", "rk4"} <= set(runs):
+        ref, rk = runs["dopri5"][1], runs["rk4"][1]
+        a, b = ref["peak_to_peak"].values, rk["peak_to_peak"].values
+        ok = np.isfinite(a) & np.isfinite(b)
+        rel = np.abs(b[ok] / a[ok] - 1.0)
+        same = rel < 0.02  # the same branch
+        sep = np.abs(rk["separated_fraction"].values[ok] - ref["separated_fraction"].values[ok])
+        print(f"rk4 against dopri5 with backlash: {int(same.sum())} of {int(ok.sum())} points "
+              f"on the same branch (p2p within 2 %), there max |p2p rk4 / dopri5 - 1| = "
+              f"{rel[same].max():.2e} (median {np.median(rel[same]):.1e}), max |separated "
+              f"fraction difference| = {sep[same].max():.2e}; {int((~same).sum())} points on "
+              "other coexisting branches")  # fmt: skip
 
 
 if __name__ == "__main__":
