@@ -246,3 +246,115 @@ def test_orbit_verdicts_agree_with_long_plain_runs():
         else:
             assert run.status == "diverged", i
     assert stable.sum() >= 2 and (~stable).sum() >= 2
+
+
+# ---------------------------------------------------------------------------------------
+# Figures 18-21: the contact model with backlash (docs/conventions.md §9.1, docs/backlash.md)
+# ---------------------------------------------------------------------------------------
+BACKLASH_NUMBERS = (18, 19, 20, 21)
+
+
+@pytest.fixture(scope="module")
+def backlash_figures(quick_figures):
+    return quick_figures(BACKLASH_NUMBERS)
+
+
+def test_backlash_figures_are_written(backlash_figures):
+    for n, (data, caption, paths) in backlash_figures.items():
+        assert paths["png"].stat().st_size > 10_000
+        assert caption.startswith(f"Figure {n} (geardyn). Not in the paper")
+        for name, var in data.data_vars.items():
+            assert np.issubdtype(var.dtype, np.number), (n, name)
+
+
+def test_fig18_hysteresis_band_and_its_edges_are_the_data(backlash_figures):
+    """Fig. 18: at both damping ratios a hysteresis band below f_n; the run-up joins the
+    separated branch within two grid steps of where the exact linear-mesh response loses
+    contact; the run-down's branch ends at the back flank; the caption's numbers are the
+    data's."""
+    d, caption, _ = backlash_figures[18]
+    fn = float(d.natural_frequency_hz)
+    f = d.mesh_frequency_hz.values
+    step = float(np.diff(f).min())
+    for z in d.zeta.values:
+        s = d.sel(zeta=z)
+        lo, hi = float(s.band_low_hz), float(s.band_high_hz)
+        assert 0.45 * fn < lo < hi < fn
+        assert abs(hi + step - float(s.linear_contact_loss_hz)) <= 2.01 * step
+        kd = int(np.argmin(np.abs(f - lo)))
+        dn = s.sel(direction="down")
+        assert float(dn.delta_min[kd]) <= -0.9 * float(d.backlash)
+        assert np.all(dn.separated_fraction.values[kd : int(np.argmin(np.abs(f - hi))) + 1] > 0.3)
+        assert f"differ from {lo:.0f} to {hi:.0f} Hz" in caption
+        assert f"({lo / fn:.3f}-{hi / fn:.3f} f_n, {hi - lo:.0f} Hz wide)" in caption
+    assert set(decode(d.status).ravel()) == {"ok"}
+
+
+def test_fig19_separation_and_impacts_at_a_point_in_the_band(backlash_figures):
+    """Fig. 19: inside the band two responses coexist (one in contact, one apart part of
+    each cycle with one drive impact per cycle); further down the back flank is hit; the
+    free flights follow the parabola of the mean load; every response is period-1."""
+    from geardyn.datasets import decode_dataset
+
+    d, caption, _ = backlash_figures[19]
+    a, c, b = (d.sel(response=r) for r in ("a", "contact", "b"))
+    assert float(c.separated_fraction) == 0.0 < float(a.separated_fraction)
+    assert float(a.drive_impacts) >= 1 and float(a.back_impacts) == 0
+    assert float(b.back_impacts) >= 1
+    assert float(b.x.min()) < -float(d.backlash) < float(a.x.min())
+    states = decode_dataset(d).contact
+    assert set(states.sel(response="b").values.astype(str)) == {"drive", "apart", "back"}
+    assert set(states.sel(response="contact").values.astype(str)) == {"drive"}
+    pred = float(d.free_flight_deceleration) * float(a.flight_time) ** 2 / 8
+    assert abs(pred / float(a.flight_depth) - 1) < 0.02
+    assert float(d.cycle_repeat_max) < 1e-4
+    for text in (
+        f"{float(a.p2p) * 1e6:.3g} um p2p, apart {float(a.separated_fraction):.2f}",
+        f"({float(c.p2p) * 1e6:.3g} um p2p",
+        f"measured {float(a.flight_depth) * 1e6:.3g} um",
+        f"{float(d.p2p_down_zeta_001_at_a) * 1e6:.3g} um (apart",
+    ):
+        assert text in caption, text
+
+
+def test_fig20_map_counts_are_the_data(backlash_figures):
+    """Fig. 20: nearly every point where the exact linear mesh loses contact separates in
+    the runs; the caption's counts are the data's."""
+    d, caption, _ = backlash_figures[20]
+    for tag, z in (("010", 0.01), ("050", 0.05)):
+        sep = np.nan_to_num(d[f"separated_fraction_{tag}"].values) > 0
+        lin = np.nan_to_num(d[f"linear_x_min_{tag}"].values, nan=1.0) < 0
+        assert (sep & lin).sum() >= 0.9 * lin.sum() > 0
+        assert (
+            f"zeta = {z:g}: the teeth separate at {int(sep.sum())} of {sep.size} points" in caption
+        )
+        assert f"{int((sep & lin).sum())} of the {int(lin.sum())} points" in caption
+
+
+def test_fig21_figure14_point_with_backlash(backlash_figures):
+    """Fig. 21: without backlash LTV diverges and NLTV is bounded (Figures 13/14); with
+    b = 100 um, over at least 3000 cycles, both are bounded from every start; the NLTV runs
+    all end on one period-1 orbit on the drive flank (the stable orbit periodic_orbit finds),
+    the LTV runs on several responses, some rattling between the flanks; the caption says
+    so with the data's numbers."""
+    from geardyn.datasets import decode_dataset
+
+    d, caption, _ = backlash_figures[21]
+    assert decode(d.status_ltv) == "diverged" and decode(d.status_nltv) == "ok"
+    st = decode_dataset(d).status.values.astype(str)
+    assert np.all(st == "ok")
+    assert d.envelope.sizes["cycle"] >= 3000
+    nl, lt = d.sel(model="nltv"), d.sel(model="ltv")
+    assert int(d.responses.sel(model="nltv")) == 1 < int(d.responses.sel(model="ltv"))
+    assert np.ptp(nl.p2p.values) < 1e-3 * float(nl.p2p.max())
+    assert np.all(nl.back_impacts.values == 0) and np.any(lt.back_impacts.values > 0)
+    assert np.all(nl.cycle_repeat.values < 1e-4)
+    assert decode(d.verdict_orbit_nltv_b) == "stable_orbit"
+    assert abs(float(d.p2p_orbit_nltv_b / nl.p2p[0]) - 1) < 1e-3
+    assert "boundedness no longer needs friction here" in caption
+    assert f"end on {int(d.responses.sel(model='ltv'))} different responses" in caption
+    assert f"settled by cycle {int(nl.settled_cycle.max())}" in caption
+    for p2p in (lt.p2p.min(), lt.p2p.max(), nl.p2p[0]):
+        assert (
+            f"{float(p2p) * 1e6:.4g} um p2p" in caption or f"-{float(p2p) * 1e6:.4g} um" in caption
+        )

@@ -214,8 +214,9 @@ def build(quick: bool = False) -> FigureOutput:
         + (
             f" Along the stable orbit the mesh force falls to {force.min() * 1e-3:.3g} kN "
             f"(the load is {pair.normal_load * 1e-3:.3g} kN): real teeth would separate there; "
-            "like the paper, geardyn has no backlash (the teeth pull as well as push), so "
-            "this bounded orbit is a property of the model, not of real gears."
+            "like the paper's, this mesh has no backlash (the teeth pull as well as push), "
+            "so this bounded orbit is a property of the linear mesh, not of real gears "
+            "(GearPair.backlash lets the teeth separate, Figures 18-21)."
             if force.min() < 0
             else ""
         )
