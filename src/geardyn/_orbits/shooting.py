@@ -35,6 +35,9 @@ __all__ = ["MapProblem", "MapValue", "NewtonResult", "orbit_states", "newton"]
 #: Armijo constant and the smallest step fraction of the line search
 _ARMIJO = 1e-4
 _LAMBDA_MIN = 1.0 / 64.0
+#: a point whose line search fails with a residual below this many ``tol`` has converged as
+#: far as the map's own noise allows
+_NOISE = 100.0
 
 
 def orbit_states(batch: Batch) -> int:
@@ -226,6 +229,16 @@ def newton(prob: MapProblem, x0: np.ndarray, *, tol: float, max_evaluations: int
         lam[rej] *= 0.5
         small = rej[lam[rej] < _LAMBDA_MIN]
         for i in small:
+            if res[i] <= _NOISE * tol:
+                # the residual is down to the noise of the map (events located to a tolerance,
+                # adaptive steps): the last evaluated iterate is the orbit
+                status[i] = StatusCode.OK
+                reason[i] = (
+                    f"converged to the noise floor of the map (residual {res[i]:.2g} scaled, "
+                    f"no smaller one along the Newton step) in {iters[i]} Newton steps "
+                    f"({evals[i]} map evaluations)"
+                )
+                continue
             status[i] = StatusCode.NOT_FOUND
             reason[i] = (
                 f"the line search could not lower the residual ({res[i]:.3g}, scaled) even "
