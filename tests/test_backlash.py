@@ -362,15 +362,15 @@ def test_exact_solver_through_simulate(baseline, tmp_path):
         solvers.Exact(graze_tol=0.0)
 
 
+@pytest.mark.parametrize("law", [friction.NoFriction(), friction.Coulomb(0.1)])
 @pytest.mark.parametrize("zeta, f_ratio, cycles", [(0.05, 1.0, 120), (0.01, 0.98, 400)])
-def test_steady_state_against_the_exact_solution(baseline, zeta, f_ratio, cycles):
+def test_steady_state_against_the_exact_solution(baseline, zeta, f_ratio, cycles, law):
     """Once settled, engine (DoPri5 rtol 1e-14) and exact solution agree on the steady p2p
     to 1e-8 and on the phases of the contact events of the last cycles to 1e-12 t_c (the
     transient before carries the engine's accumulated error, up to ~5e-12 t_c)."""
     from geardyn._ltv.contact import exact_contact_run
 
-    p = _pair(baseline, f_ratio, damping_ratio=zeta, friction=friction.Coulomb(0.1),
-              backlash=100e-6)  # fmt: skip
+    p = _pair(baseline, f_ratio, damping_ratio=zeta, friction=law, backlash=100e-6)
     finest = solvers.DoPri5(rtol=1e-14, atol=1e-20)
     rec = solvers.Record(samples_per_cycle=0, events=10**5)
     run = geardyn.simulate(p, model="ltv", cycles=cycles, solver=finest, record=rec)
