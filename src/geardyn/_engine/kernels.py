@@ -380,6 +380,34 @@ def _mu_slope(i, vs, ni, xip, xig, p, ip, fp, modes):
     return 0.0  # Coulomb: constant magnitude between events
 
 
+@njit(cache=True, inline="always")
+def _back_flank(xip0, xip1, p, ip):
+    """The back-flank versions of the contact entries of ``_coeffs`` (xi_p, xi_g, the levers
+    w and r, the kinematic sliding velocities) from the drive positions ``xip0``, ``xip1``:
+    a back-flank pair is at xi_A + xi_B - xi_p (docs/conventions.md §9.1)."""
+    xp0 = p[P_XIAB] - xip0
+    xp1 = p[P_XIAB] - xip1
+    xg0 = p[P_L] - xp0
+    xg1 = p[P_L] - xp1
+    r0 = 0.0
+    r1 = 0.0
+    if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:  # filter, ground
+        r0 = xp0 * p[P_IRP] - xg0 * p[P_IRG]
+        r1 = xp1 * p[P_IRP] - xg1 * p[P_IRG]
+    return (
+        xp0,
+        xp1,
+        xg0,
+        xg1,
+        p[P_AP] * xp0 + p[P_AG] * xg0,
+        p[P_AP] * xp1 + p[P_AG] * xg1,
+        r0,
+        r1,
+        xg0 * p[P_WG] - xp0 * p[P_WP],
+        xg1 * p[P_WG] - xp1 * p[P_WP],
+    )
+
+
 @njit(cache=True)
 def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
     """d Phi / dt = A Phi into ``dx[nx:]``, after :func:`_state` filled ``dx[:nx]`` and ``aux``.
@@ -432,16 +460,8 @@ def _var_slope(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
                 lf, dl0, dl1 = -lw, -k, -c
         n0 = n0 * lf / p[P_NTOT]
         n1 = n1 * lf / p[P_NTOT]
-        if back:  # the back flank's positions and levers, as in _state
-            xip0 = p[P_XIAB] - xip0
-            xip1 = p[P_XIAB] - xip1
-            xig0 = p[P_L] - xip0
-            xig1 = p[P_L] - xip1
-            w0 = p[P_AP] * xip0 + p[P_AG] * xig0
-            w1 = p[P_AP] * xip1 + p[P_AG] * xig1
-            if rho:
-                r0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
-                r1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
+        if back:
+            xip0, xip1, xig0, xig1, w0, w1, r0, r1, vk0, vk1 = _back_flank(xip0, xip1, p, ip)
         if dl0 != 0.0 or dl1 != 0.0:
             # the friction load follows the mesh force: d f = sum mu_i s_i w_i dL (the
             # load of a stuck pair does not enter: its force is set by dV_s/dt = 0)
@@ -732,18 +752,8 @@ def _state_py(x, dx, j, p, ip, seg, fp, flt, modes, aux, cf):
         sh = lf / p[P_NTOT]
         n0 = n0 * sh
         n1 = n1 * sh
-        if back:  # the back flank's contact positions (mirrored along the path)
-            xip0 = p[P_XIAB] - xip0
-            xip1 = p[P_XIAB] - xip1
-            xig0 = p[P_L] - xip0
-            xig1 = p[P_L] - xip1
-            w0 = p[P_AP] * xip0 + p[P_AG] * xig0
-            w1 = p[P_AP] * xip1 + p[P_AG] * xig1
-            if ip[Q_MODEL] == _MODEL_NLTV and ip[Q_RB] != _RB_PROJECT:
-                cr0 = xip0 * p[P_IRP] - xig0 * p[P_IRG]
-                cr1 = xip1 * p[P_IRP] - xig1 * p[P_IRG]
-            vs0 = xig0 * p[P_WG] - xip0 * p[P_WP]
-            vs1 = xig1 * p[P_WG] - xip1 * p[P_WP]
+        if back:
+            xip0, xip1, xig0, xig1, w0, w1, cr0, cr1, vs0, vs1 = _back_flank(xip0, xip1, p, ip)
     aux[A_X] = xr
     aux[A_XD] = xrd
     aux[A_W] = fmesh

@@ -17,7 +17,6 @@ reported trajectory and status are those of a plain run.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -31,8 +30,6 @@ from .run import call_kernel, execute
 from .spec import RunSpec
 from .trajectory import Trajectory
 
-_FIELDS = ("P", "IP", "SEG", "KF", "EF", "FP", "FLT", "steps_per_cycle")
-
 
 def _one_cycle(
     batch: Batch, solver: Solver, x: np.ndarray, idx: np.ndarray
@@ -41,9 +38,7 @@ def _one_cycle(
 
     Returns their final states and status codes.
     """
-    sub = dataclasses.replace(
-        batch, **{f: getattr(batch, f)[idx] for f in _FIELDS}, X0=batch.X0[idx].copy()
-    )
+    sub = batch.take(idx)
     sub.X0[:, :2] = x
     outputs = sub.outputs()
     oi, xf = outputs[0], outputs[-1]
@@ -116,10 +111,7 @@ def periodic_runs(
     if idx.size:
         # stability of each accepted orbit: the exact Jacobian of the map (variational
         # equations with saltation matrices, one cycle)
-        var = variational(batch)
-        sub = dataclasses.replace(
-            var, **{f: getattr(var, f)[idx] for f in _FIELDS}, X0=var.X0[idx].copy()
-        )
+        sub = variational(batch).take(idx)
         sub.X0[:, :2] = x[idx]
         outputs = sub.outputs()
         call_kernel(int(solver.scheme), sub.arrays() + outputs, None)

@@ -17,7 +17,7 @@ from ..models import NLTV, Filter, Ground, Model, RigidBody, make_model
 from ..solvers import DoPri5, Exact, Record, Solver, SteadyState
 from .trajectory import Trajectory
 
-__all__ = ["simulate", "simulate_many", "state_names", "state_size"]
+__all__ = ["simulate", "simulate_many", "state_names", "state_size", "engine_pairs"]
 
 
 @checked_keywords
@@ -163,14 +163,7 @@ def simulate_many(
     list of Trajectory
         One per pair, in order.
     """
-    if isinstance(pairs, GearPair) or not isinstance(pairs, Sequence):
-        raise ParameterError("pairs", pairs, "a sequence of geardyn.GearPair")
-    pairs = list(pairs)
-    if not pairs:
-        raise ParameterError("pairs", pairs, "a non-empty sequence of geardyn.GearPair")
-    for i, p in enumerate(pairs):
-        if not isinstance(p, GearPair):
-            raise ParameterError(f"pairs[{i}]", p, "a geardyn.GearPair")
+    pairs = engine_pairs(pairs)
     mdl = make_model(model, rigid_body)
     cycles = check_int("cycles", cycles, lo=1)
     if solver is None:
@@ -217,6 +210,19 @@ def simulate_many(
     from .run import run
 
     return run(pairs, spec, init, threads)
+
+
+def engine_pairs(pairs: Any) -> list[GearPair]:
+    """The ``pairs`` argument of the batched verbs: a non-empty sequence of GearPair."""
+    if isinstance(pairs, GearPair) or not isinstance(pairs, Sequence):
+        raise ParameterError("pairs", pairs, "a sequence of geardyn.GearPair")
+    pairs = list(pairs)
+    if not pairs:
+        raise ParameterError("pairs", pairs, "a non-empty sequence of geardyn.GearPair")
+    for i, p in enumerate(pairs):
+        if not isinstance(p, GearPair):
+            raise ParameterError(f"pairs[{i}]", p, "a geardyn.GearPair")
+    return pairs
 
 
 #: doubles per recorded sample (delta, delta_dot, rigid-body velocity and extra, mu_1, mu_2,

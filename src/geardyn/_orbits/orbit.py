@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .._engine.pack import check_cost, pack, with_control
 from .._engine.run import execute
+from .._engine.simulation import engine_pairs
 from .._engine.spec import RunSpec
 from .._engine.trajectory import Trajectory
 from .._model.io import DatasetIO
@@ -413,14 +414,7 @@ def solve(
 
     Returns (pairs, model, solver, spec, NewtonResult, MapProblem).
     """
-    if isinstance(pairs, GearPair) or not isinstance(pairs, Sequence):
-        raise ParameterError("pairs", pairs, "a sequence of geardyn.GearPair")
-    pairs = list(pairs)
-    if not pairs:
-        raise ParameterError("pairs", pairs, "a non-empty sequence of geardyn.GearPair")
-    for i, p in enumerate(pairs):
-        if not isinstance(p, GearPair):
-            raise ParameterError(f"pairs[{i}]", p, "a geardyn.GearPair")
+    pairs = engine_pairs(pairs)
     mdl = make_model(model, rigid_body)
     period = check_int("period", period, lo=1, hi=64)
     solver = _check_solver(solver)
